@@ -1,1 +1,54 @@
-//! placeholder
+//! The co-simulation contract of the virtual-machining tool: the messages that cross process boundaries,
+//! their service names, the lock-step protocol, and the transport that carries them.
+//!
+//! # Strong explicit coupling (paper §2.1)
+//! Each time step the robot's actual TCP state goes to the cutter, and the milling force the cutter computes
+//! from it drives the robot's next step. Setpoints do not depend on the robot state, so the optimiser streams
+//! them ahead through a bounded window ([`DEFAULT_SETPOINT_WINDOW`] steps): the per-step critical path is
+//! robot ↔ cutter only.
+//!
+//! ```text
+//!  optimiser                      robot                         cutter
+//!     |--- Control::Hello ---------->|----------------------------->|   (repeated until both answer)
+//!     |<-------------- Status::Ready |<---------------- Status::Ready|
+//!     |--- Control::RunStart(id, N, dt, reset) --------------------->|
+//!     |--- Setpoint_0 .. Setpoint_W ->|                              |   (window W ahead of TcpState)
+//!     |                              | start at Setpoint_0          |
+//!     |<------------- TcpState_0 ----|------- TcpState_0 ---------->|
+//!     |                              |                              | F_0 = cut(TcpState_0), remove material
+//!     |<------------------------------------------- MillingForce_0 -|
+//!     |                              |<------- MillingForce_0 ------|
+//!     |--- Setpoint_{W+1} ---------->| integrate t_0 → t_1 with F_0 and Setpoint_1
+//!     |<------------- TcpState_1 ----|------- TcpState_1 ---------->|
+//!     |                ...           |             ...              |
+//!     |<------------------------------------------- MillingForce_{N-1}
+//!     |--- Control::RunEnd ------------------------------------------>|
+//!     |<------------ Status::RunDone |<------------- Status::RunDone |
+//!     |--- next RunStart (compensation iteration) ... or Control::Shutdown
+//!   any process that fails or is interrupted publishes Abort(exit code, reason) to all.
+//! ```
+//!
+//! Messages are matched by step index and run id; a step mismatch, a non-finite value or a wrong schema
+//! version is a [`CosimError::Protocol`] naming the step and the peer. A peer that misses the deadline or whose
+//! node is dead is a [`CosimError::PeerTimeout`] / [`CosimError::PeerDied`] naming it.
+//!
+//! # Services
+//! `<prefix>/setpoint`, `<prefix>/tcp_state`, `<prefix>/milling_force`, `<prefix>/control`,
+//! `<prefix>/status`, `<prefix>/abort` (publish-subscribe) and `<prefix>/wake/<role>` (events), where the prefix is
+//! unique per launched process set (see [`names`]).
+//!
+//! The job file schema shared by all processes lives in [`job`]: it is the other half of the contract.
+
+pub mod endpoint;
+pub mod job;
+pub mod messages;
+pub mod names;
+pub mod transport;
+
+pub use endpoint::{exit_code, CosimError, Endpoint, Phase, WaitConfig};
+pub use messages::*;
+pub use names::{Channel, Role};
+pub use transport::{inproc, iox, Message, PeerLiveness, Transport, TransportError};
+
+/// How many setpoints the optimiser streams ahead of the last TCP state it received.
+pub const DEFAULT_SETPOINT_WINDOW: u64 = 64;

@@ -1,0 +1,540 @@
+//! One process's view of the co-simulation: typed, validated, deadline-bounded receives over any
+//! [`Transport`].
+//!
+//! Waiting = poll, spin for [`WaitConfig::spin`], then block on the transport's wake event in slices of
+//! [`WaitConfig::slice`] until [`WaitConfig::deadline`]; between slices the peer's liveness and the interrupt
+//! flag are checked. A receive never spins forever and never blocks forever.
+//!
+//! Every received message is validated: schema version, sender role, run id, step index, finiteness. A
+//! violation is a [`CosimError::Protocol`] naming the peer and the step.
+
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crate::messages::*;
+use crate::names::Role;
+use crate::transport::{Message, PeerLiveness, Transport, TransportError};
+
+/// Exit codes shared by the binaries.
+pub mod exit_code {
+    /// Success.
+    pub const OK: i32 = 0;
+    /// The run failed (physics, peer failure, protocol error).
+    pub const RUN_FAILED: i32 = 1;
+    /// Bad input (job file, CLI, model file).
+    pub const BAD_INPUT: i32 = 2;
+    /// Interrupted (SIGINT / SIGTERM, here or in a peer).
+    pub const INTERRUPTED: i32 = 130;
+}
+
+/// Timing of receives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaitConfig {
+    /// Busy-poll time before blocking (default 20 µs).
+    pub spin: Duration,
+    /// Longest blocking slice between liveness / interrupt checks (default 100 ms).
+    pub slice: Duration,
+    /// Deadline for a message during a run (default 5 s).
+    pub deadline: Duration,
+    /// Deadline for the handshake, while peers start (default 30 s).
+    pub startup_deadline: Duration,
+    /// Deadline for the next command between runs (default 300 s); a dead optimiser is detected at once.
+    pub idle_deadline: Duration,
+}
+
+impl Default for WaitConfig {
+    fn default() -> Self {
+        Self {
+            spin: Duration::from_micros(20),
+            slice: Duration::from_millis(100),
+            deadline: Duration::from_secs(5),
+            startup_deadline: Duration::from_secs(30),
+            idle_deadline: Duration::from_secs(300),
+        }
+    }
+}
+
+/// Failures of a co-simulation process, each naming the peer involved.
+#[derive(Debug, thiserror::Error)]
+pub enum CosimError {
+    /// A peer did not send the expected message in time.
+    #[error("{peer} did not send {what}{} within {waited_s:.1} s (its node is {liveness})", step_txt(*step))]
+    PeerTimeout {
+        peer: Role,
+        what: &'static str,
+        step: Option<u64>,
+        waited_s: f64,
+        liveness: &'static str,
+    },
+    /// A peer process died or exited while we waited for it.
+    #[error("{peer} died ({liveness}) while we waited for {what}{}", step_txt(*step))]
+    PeerDied {
+        peer: Role,
+        what: &'static str,
+        step: Option<u64>,
+        liveness: &'static str,
+    },
+    /// A peer announced that it gave up.
+    #[error("{peer} aborted (exit code {exit_code}): {reason}")]
+    PeerAborted {
+        peer: Role,
+        exit_code: u32,
+        reason: String,
+    },
+    /// A message broke the contract.
+    #[error("protocol error from {peer} at step {step}: {reason}")]
+    Protocol {
+        peer: Role,
+        step: u64,
+        reason: String,
+    },
+    /// This process was interrupted (SIGINT / SIGTERM).
+    #[error("interrupted")]
+    Interrupted,
+    /// The transport failed.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+}
+
+fn step_txt(step: Option<u64>) -> String {
+    step.map(|s| format!(" for step {s}")).unwrap_or_default()
+}
+
+fn liveness_txt(l: PeerLiveness) -> &'static str {
+    match l {
+        PeerLiveness::Alive => "alive",
+        PeerLiveness::Dead => "dead: process gone without cleanup",
+        PeerLiveness::Absent => "absent: process exited or never started",
+    }
+}
+
+impl CosimError {
+    /// The exit code a process should use after this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CosimError::Interrupted => exit_code::INTERRUPTED,
+            CosimError::PeerAborted { exit_code: 130, .. } => exit_code::INTERRUPTED,
+            _ => exit_code::RUN_FAILED,
+        }
+    }
+}
+
+/// Which deadline a receive uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Handshake: peers may not exist yet.
+    Startup,
+    /// During a run.
+    Run,
+    /// Between runs, waiting for the next command.
+    Idle,
+}
+
+/// A typed, validating endpoint over a transport.
+pub struct Endpoint<T: Transport> {
+    transport: T,
+    /// Receive timing.
+    pub wait: WaitConfig,
+    interrupt: Option<Arc<AtomicBool>>,
+    run_id: u64,
+    setpoints: VecDeque<Setpoint>,
+    tcp: VecDeque<TcpState>,
+    force: VecDeque<MillingForce>,
+    control: VecDeque<Control>,
+    status: VecDeque<Status>,
+}
+
+impl<T: Transport> Endpoint<T> {
+    /// Wrap a transport.
+    pub fn new(transport: T, wait: WaitConfig) -> Self {
+        Self {
+            transport,
+            wait,
+            interrupt: None,
+            run_id: 0,
+            setpoints: VecDeque::with_capacity(512),
+            tcp: VecDeque::with_capacity(512),
+            force: VecDeque::with_capacity(512),
+            control: VecDeque::with_capacity(16),
+            status: VecDeque::with_capacity(16),
+        }
+    }
+
+    /// Watch this flag (set by a signal handler): receives fail with [`CosimError::Interrupted`] once it is set.
+    pub fn with_interrupt(mut self, flag: Arc<AtomicBool>) -> Self {
+        self.interrupt = Some(flag);
+        self
+    }
+
+    /// This endpoint's role.
+    pub fn role(&self) -> Role {
+        self.transport.role()
+    }
+
+    /// Current run id (set by [`Self::begin_run`]).
+    pub fn run_id(&self) -> u64 {
+        self.run_id
+    }
+
+    /// Enter run `run_id`: data messages of older runs still queued are dropped.
+    pub fn begin_run(&mut self, run_id: u64) {
+        self.run_id = run_id;
+        self.setpoints.retain(|m| m.header.run_id >= run_id);
+        self.tcp.retain(|m| m.header.run_id >= run_id);
+        self.force.retain(|m| m.header.run_id >= run_id);
+    }
+
+    /// A header for a message of this endpoint in the current run.
+    pub fn header(&self, step: u64, time: f64) -> Header {
+        Header::new(self.role(), self.run_id, step, time)
+    }
+
+    /// Publish a message.
+    pub fn send(&mut self, msg: &Message) -> Result<(), CosimError> {
+        self.transport.send(msg).map_err(CosimError::from)
+    }
+
+    /// Tell every peer that this process gives up with `exit_code` (best effort).
+    pub fn send_abort(&mut self, exit_code: i32, reason: &str) {
+        let h = self.header(0, 0.0);
+        let _ = self
+            .transport
+            .send(&Message::Abort(Abort::new(h, exit_code as u32, reason)));
+    }
+
+    /// Liveness of a peer.
+    pub fn peer_liveness(&mut self, peer: Role) -> PeerLiveness {
+        self.transport.peer_liveness(peer)
+    }
+
+    fn interrupted(&self) -> bool {
+        self.interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// Move every available message into the per-kind queues. An abort notice becomes an error.
+    fn pump(&mut self) -> Result<(), CosimError> {
+        while let Some(m) = self.transport.try_recv()? {
+            match m {
+                Message::Abort(a) => {
+                    let peer = Role::from_u32(a.header.sender).unwrap_or(Role::Optimiser);
+                    return Err(CosimError::PeerAborted {
+                        peer,
+                        exit_code: a.exit_code,
+                        reason: a.reason().to_string(),
+                    });
+                }
+                Message::Setpoint(x) => self.setpoints.push_back(x),
+                Message::Tcp(x) => self.tcp.push_back(x),
+                Message::Force(x) => self.force.push_back(x),
+                Message::Control(x) => self.control.push_back(x),
+                Message::Status(x) => self.status.push_back(x),
+            }
+        }
+        Ok(())
+    }
+
+    /// Wait until `take` yields a message from `peer`.
+    fn wait_for<M>(
+        &mut self,
+        peer: Role,
+        what: &'static str,
+        step: Option<u64>,
+        phase: Phase,
+        mut take: impl FnMut(&mut Self) -> Result<Option<M>, CosimError>,
+    ) -> Result<M, CosimError> {
+        let deadline = match phase {
+            Phase::Startup => self.wait.startup_deadline,
+            Phase::Run => self.wait.deadline,
+            Phase::Idle => self.wait.idle_deadline,
+        };
+        let start = Instant::now();
+        // Fast path: poll and spin.
+        loop {
+            self.pump()?;
+            if let Some(m) = take(self)? {
+                return Ok(m);
+            }
+            if start.elapsed() >= self.wait.spin {
+                break;
+            }
+            std::hint::spin_loop();
+        }
+        // Slow path: block on the wake event in slices.
+        loop {
+            if self.interrupted() {
+                return Err(CosimError::Interrupted);
+            }
+            let elapsed = start.elapsed();
+            if elapsed >= deadline {
+                let l = self.transport.peer_liveness(peer);
+                return Err(match l {
+                    PeerLiveness::Alive => CosimError::PeerTimeout {
+                        peer,
+                        what,
+                        step,
+                        waited_s: elapsed.as_secs_f64(),
+                        liveness: liveness_txt(l),
+                    },
+                    _ => CosimError::PeerDied {
+                        peer,
+                        what,
+                        step,
+                        liveness: liveness_txt(l),
+                    },
+                });
+            }
+            let slice = self.wait.slice.min(deadline - elapsed);
+            self.transport.wait(slice)?;
+            self.pump()?;
+            if let Some(m) = take(self)? {
+                return Ok(m);
+            }
+            // Only check liveness when a whole slice passed without news (cheap enough at 10 Hz).
+            if phase != Phase::Startup && start.elapsed() >= self.wait.slice {
+                let l = self.transport.peer_liveness(peer);
+                if l != PeerLiveness::Alive {
+                    // Last chance: the peer may have sent before exiting.
+                    self.pump()?;
+                    if let Some(m) = take(self)? {
+                        return Ok(m);
+                    }
+                    return Err(CosimError::PeerDied {
+                        peer,
+                        what,
+                        step,
+                        liveness: liveness_txt(l),
+                    });
+                }
+            }
+        }
+    }
+
+    /// Receive the setpoint of `step` of the current run (robot side).
+    pub fn recv_setpoint(&mut self, step: u64) -> Result<Setpoint, CosimError> {
+        self.wait_for(Role::Optimiser, "setpoint", Some(step), Phase::Run, |e| {
+            take_data(&mut e.setpoints, Role::Optimiser, e.run_id, step)
+        })
+    }
+
+    /// Receive the TCP state of `step` (cutter and optimiser side).
+    pub fn recv_tcp(&mut self, step: u64) -> Result<TcpState, CosimError> {
+        self.wait_for(Role::Robot, "TCP state", Some(step), Phase::Run, |e| {
+            take_data(&mut e.tcp, Role::Robot, e.run_id, step)
+        })
+    }
+
+    /// Receive the milling force of `step` (robot and optimiser side).
+    pub fn recv_force(&mut self, step: u64) -> Result<MillingForce, CosimError> {
+        self.wait_for(Role::Cutter, "milling force", Some(step), Phase::Run, |e| {
+            take_data(&mut e.force, Role::Cutter, e.run_id, step)
+        })
+    }
+
+    /// Receive the next control message (robot and cutter side).
+    pub fn recv_control(&mut self, phase: Phase) -> Result<Control, CosimError> {
+        self.wait_for(Role::Optimiser, "a control message", None, phase, |e| {
+            let Some(m) = e.control.pop_front() else {
+                return Ok(None);
+            };
+            check_header(&m.header, Role::Optimiser)?;
+            if let Some(f) = m.first_non_finite() {
+                return Err(proto(
+                    Role::Optimiser,
+                    m.header.step,
+                    format!("control field {f} is not finite"),
+                ));
+            }
+            if m.kind().is_none() {
+                return Err(proto(
+                    Role::Optimiser,
+                    m.header.step,
+                    format!("unknown control kind {}", m.kind),
+                ));
+            }
+            Ok(Some(m))
+        })
+    }
+
+    /// Non-blocking: a control message already received, if any (robot and cutter side, during a run).
+    pub fn poll_control(&mut self) -> Result<Option<Control>, CosimError> {
+        self.pump()?;
+        Ok(self.control.pop_front())
+    }
+
+    /// Receive a status of `kind` from `peer` (optimiser side); statuses of another kind are discarded
+    /// (duplicate handshake answers).
+    pub fn recv_status(
+        &mut self,
+        peer: Role,
+        kind: StatusKind,
+        phase: Phase,
+    ) -> Result<Status, CosimError> {
+        let what = match kind {
+            StatusKind::Ready => "a handshake answer",
+            StatusKind::RunDone => "the end-of-run acknowledgement",
+        };
+        let run_id = self.run_id;
+        self.wait_for(peer, what, None, phase, move |e| {
+            let mut i = 0;
+            while i < e.status.len() {
+                let m = e.status[i];
+                if m.header.sender == peer as u32 {
+                    check_header(&m.header, peer)?;
+                    if m.kind() == Some(kind)
+                        && (kind == StatusKind::Ready || m.header.run_id == run_id)
+                    {
+                        e.status.remove(i);
+                        return Ok(Some(m));
+                    }
+                    if m.kind() != Some(StatusKind::Ready) && m.kind() != Some(StatusKind::RunDone)
+                    {
+                        return Err(proto(
+                            peer,
+                            m.header.step,
+                            format!("unknown status kind {}", m.kind),
+                        ));
+                    }
+                    e.status.remove(i);
+                    continue;
+                }
+                i += 1;
+            }
+            Ok(None)
+        })
+    }
+
+    /// Handshake, optimiser side: send Hello every `every` until both peers answered Ready.
+    pub fn handshake(&mut self, every: Duration) -> Result<(), CosimError> {
+        let start = Instant::now();
+        let mut ready = [false; 2];
+        let peers = [Role::Robot, Role::Cutter];
+        loop {
+            let h = self.header(0, 0.0);
+            let hello = Control {
+                header: h,
+                kind: ControlKind::Hello as u32,
+                ..Default::default()
+            };
+            self.send(&Message::Control(hello))?;
+            let t0 = Instant::now();
+            while t0.elapsed() < every {
+                if self.interrupted() {
+                    return Err(CosimError::Interrupted);
+                }
+                self.pump()?;
+                let mut i = 0;
+                while i < self.status.len() {
+                    let m = self.status[i];
+                    if let Some(k) = peers.iter().position(|p| *p as u32 == m.header.sender) {
+                        check_header(&m.header, peers[k])?;
+                        if m.kind() == Some(StatusKind::Ready) {
+                            ready[k] = true;
+                        }
+                        self.status.remove(i);
+                        continue;
+                    }
+                    i += 1;
+                }
+                if ready.iter().all(|r| *r) {
+                    return Ok(());
+                }
+                self.transport.wait(every.min(Duration::from_millis(10)))?;
+            }
+            if start.elapsed() >= self.wait.startup_deadline {
+                let k = ready.iter().position(|r| !*r).unwrap_or(0);
+                let l = self.transport.peer_liveness(peers[k]);
+                return Err(CosimError::PeerTimeout {
+                    peer: peers[k],
+                    what: "a handshake answer",
+                    step: None,
+                    waited_s: start.elapsed().as_secs_f64(),
+                    liveness: liveness_txt(l),
+                });
+            }
+        }
+    }
+}
+
+fn proto(peer: Role, step: u64, reason: String) -> CosimError {
+    CosimError::Protocol { peer, step, reason }
+}
+
+fn check_header(h: &Header, peer: Role) -> Result<(), CosimError> {
+    if h.schema_version != SCHEMA_VERSION {
+        return Err(proto(
+            peer,
+            h.step,
+            format!(
+                "schema version {} but this process speaks {SCHEMA_VERSION}",
+                h.schema_version
+            ),
+        ));
+    }
+    if h.sender != peer as u32 {
+        return Err(proto(
+            peer,
+            h.step,
+            format!("message sent by role {} instead of {peer}", h.sender),
+        ));
+    }
+    Ok(())
+}
+
+trait DataMsg: Finite + Copy {
+    fn header(&self) -> &Header;
+}
+impl DataMsg for Setpoint {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl DataMsg for TcpState {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl DataMsg for MillingForce {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+
+fn take_data<M: DataMsg>(
+    q: &mut VecDeque<M>,
+    peer: Role,
+    run_id: u64,
+    step: u64,
+) -> Result<Option<M>, CosimError> {
+    while let Some(m) = q.front().copied() {
+        let h = *m.header();
+        check_header(&h, peer)?;
+        if h.run_id < run_id {
+            q.pop_front(); // stale message of a finished run
+            continue;
+        }
+        if h.run_id != run_id {
+            return Err(proto(
+                peer,
+                h.step,
+                format!("message of run {} during run {run_id}", h.run_id),
+            ));
+        }
+        if h.step != step {
+            return Err(proto(
+                peer,
+                h.step,
+                format!("expected step {step}, received step {}", h.step),
+            ));
+        }
+        if let Some(f) = m.first_non_finite() {
+            return Err(proto(peer, step, format!("field {f} is not finite")));
+        }
+        q.pop_front();
+        return Ok(Some(m));
+    }
+    Ok(None)
+}

@@ -1,0 +1,594 @@
+//! The job file (TOML) shared by every process of a co-simulation: tool, cutting conditions, stock, robot
+//! placement, path, simulation step. Each process reads the same file and takes its part, so a swapped-in
+//! process only needs this schema and the messages.
+//!
+//! Units at this boundary are the shop-floor ones written in each key's name (mm, deg, rpm, MPa, N/mm, s);
+//! [`Job`] accessors convert to SI once. Unknown keys, missing fields, wrong types and out-of-range values are
+//! errors naming the file, the line and the key (exit code 2 in the binaries).
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+/// Errors reading a job file.
+#[derive(Debug, thiserror::Error)]
+pub enum JobError {
+    /// The file cannot be read.
+    #[error("cannot read job file {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// TOML syntax or schema error (unknown key, missing field, wrong type).
+    #[error("{file}:{line}: {message}")]
+    Parse {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    /// A value outside its allowed range.
+    #[error("{file}:{line}: {key} = {value} is invalid: allowed {allowed}")]
+    Invalid {
+        file: String,
+        line: usize,
+        key: String,
+        value: String,
+        allowed: String,
+    },
+}
+
+impl JobError {
+    /// An out-of-range error located at `key` (dotted path) in the source.
+    pub fn invalid(
+        src: &JobSource,
+        key: &str,
+        value: impl std::fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        JobError::Invalid {
+            file: src.file.clone(),
+            line: src.line_of(key),
+            key: key.to_string(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+/// The text of a job file with what is needed to point at a line.
+#[derive(Debug, Clone)]
+pub struct JobSource {
+    /// File name as given.
+    pub file: String,
+    /// Full text.
+    pub text: String,
+}
+
+impl JobSource {
+    /// 1-based line of a byte offset.
+    pub fn line_at(&self, offset: usize) -> usize {
+        self.text[..offset.min(self.text.len())]
+            .bytes()
+            .filter(|b| *b == b'\n')
+            .count()
+            + 1
+    }
+
+    /// 1-based line where the dotted `key` is defined (its table header if the key is missing, else line 1).
+    pub fn line_of(&self, key: &str) -> usize {
+        let Ok(doc) = toml_edit::Document::parse(self.text.as_str()) else {
+            return 1;
+        };
+        let mut item: &toml_edit::Item = doc.as_item();
+        let mut best: Option<Range<usize>> = None;
+        for part in key.split('.') {
+            let next = match item {
+                toml_edit::Item::Table(t) => t.get(part),
+                toml_edit::Item::Value(toml_edit::Value::InlineTable(t)) => {
+                    t.get(part).map(|_| &item[part])
+                }
+                _ => None,
+            };
+            match next {
+                Some(n) => {
+                    let span = match n {
+                        toml_edit::Item::Table(t) => t.span(),
+                        other => other.span(),
+                    };
+                    // For a key inside a table, prefer the key's own span.
+                    if let toml_edit::Item::Table(t) = item {
+                        if let Some((k, _)) = t.get_key_value(part) {
+                            if let Some(ks) = k.span() {
+                                best = Some(ks);
+                                item = n;
+                                continue;
+                            }
+                        }
+                    }
+                    if span.is_some() {
+                        best = span;
+                    }
+                    item = n;
+                }
+                None => break,
+            }
+        }
+        best.map(|r| self.line_at(r.start)).unwrap_or(1)
+    }
+}
+
+/// Simulation settings.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// Time step dt (s); paper: 1e-4.
+    pub dt_s: f64,
+}
+
+/// Cutting tool (flat-end mill).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ToolSection {
+    /// Diameter (mm).
+    pub diameter_mm: f64,
+    /// Pitch angles between consecutive flutes (deg); one per flute, summing to 360.
+    pub pitch_deg: Vec<f64>,
+    /// Helix angle (deg).
+    pub helix_deg: f64,
+    /// Flute (cutting) length (mm).
+    pub flute_length_mm: f64,
+}
+
+/// Cutting conditions and force model coefficients (paper Eq. 2).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CuttingSection {
+    /// Spindle speed N (rpm).
+    pub spindle_speed_rpm: f64,
+    /// Feed per tooth f_z (mm/tooth); feed rate = f_z · flutes · N.
+    pub feed_per_tooth_mm: f64,
+    /// Number of axial tool slices.
+    pub axial_slices: usize,
+    /// Shear coefficients K_tc, K_rc, K_ac (MPa = N/mm²).
+    pub shear_coefficients_mpa: [f64; 3],
+    /// Edge coefficients K_te, K_re, K_ae (N/mm).
+    pub edge_coefficients_n_per_mm: [f64; 3],
+    /// Cutting engine for cutter-proc: "analytic" or "dexel" (default: the binary's default).
+    #[serde(default)]
+    pub engine: Option<String>,
+    /// Dexel spacing (mm) of the tri-dexel engine (default: the engine's default).
+    #[serde(default)]
+    pub dexel_spacing_mm: Option<f64>,
+}
+
+/// Workpiece stock, an axis-aligned box in the world frame.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StockSection {
+    /// Minimum corner (mm).
+    pub min_mm: [f64; 3],
+    /// Maximum corner (mm).
+    pub max_mm: [f64; 3],
+}
+
+/// Robot placement and tool mounting.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// Robot model for robot-proc: "rigid" or "flexible" (default: the binary's default).
+    #[serde(default)]
+    pub model: Option<String>,
+    /// Position of the robot's floor mount in the world (mm).
+    pub base_position_mm: [f64; 3],
+    /// Orientation of the floor mount, roll-pitch-yaw (deg).
+    pub base_rpy_deg: [f64; 3],
+    /// Translation flange → TCP (tool tip) in the flange frame (mm): spindle + tool length.
+    pub tool_offset_mm: [f64; 3],
+    /// Joint configuration the first inverse-kinematics solution is chosen nearest to (deg).
+    pub reference_configuration_deg: [f64; 6],
+}
+
+/// Tool path (straight line at constant feed until the trajectory module extends it).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PathSection {
+    /// Start of the TCP path (mm, world).
+    pub start_mm: [f64; 3],
+    /// End of the TCP path (mm, world).
+    pub end_mm: [f64; 3],
+    /// Direction of the tool axis (TCP +z, spindle → tip) in the world; normalised on read.
+    pub tool_axis: [f64; 3],
+}
+
+/// A whole job file.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Job {
+    pub simulation: SimulationSection,
+    pub tool: ToolSection,
+    pub cutting: CuttingSection,
+    pub stock: StockSection,
+    pub robot: RobotSection,
+    pub path: PathSection,
+}
+
+fn check(
+    src: &JobSource,
+    key: &str,
+    v: f64,
+    ok: impl Fn(f64) -> bool,
+    allowed: &str,
+) -> Result<(), JobError> {
+    if v.is_finite() && ok(v) {
+        Ok(())
+    } else {
+        Err(JobError::invalid(src, key, v, allowed))
+    }
+}
+
+impl Job {
+    /// Read, parse and validate a job file.
+    pub fn load(path: &Path) -> Result<(Job, JobSource), JobError> {
+        let text = std::fs::read_to_string(path).map_err(|source| JobError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let src = JobSource {
+            file: path.display().to_string(),
+            text,
+        };
+        let job = Job::parse(&src)?;
+        Ok((job, src))
+    }
+
+    /// Parse and validate job text.
+    pub fn parse(src: &JobSource) -> Result<Job, JobError> {
+        let job: Job = toml::from_str(&src.text).map_err(|e| {
+            let line = e.span().map(|s| src.line_at(s.start)).unwrap_or(1);
+            JobError::Parse {
+                file: src.file.clone(),
+                line,
+                message: e.message().trim().to_string(),
+            }
+        })?;
+        job.validate(src)?;
+        Ok(job)
+    }
+
+    /// Range checks of every value.
+    pub fn validate(&self, src: &JobSource) -> Result<(), JobError> {
+        check(
+            src,
+            "simulation.dt_s",
+            self.simulation.dt_s,
+            |v| v > 0.0 && v <= 1e-2,
+            "0 < dt_s ≤ 0.01 s",
+        )?;
+        let t = &self.tool;
+        check(
+            src,
+            "tool.diameter_mm",
+            t.diameter_mm,
+            |v| v > 0.0 && v <= 100.0,
+            "0 < diameter ≤ 100 mm",
+        )?;
+        check(
+            src,
+            "tool.helix_deg",
+            t.helix_deg,
+            |v| (0.0..60.0).contains(&v),
+            "0 ≤ helix < 60°",
+        )?;
+        check(
+            src,
+            "tool.flute_length_mm",
+            t.flute_length_mm,
+            |v| v > 0.0 && v <= 300.0,
+            "0 < length ≤ 300 mm",
+        )?;
+        if t.pitch_deg.is_empty() || t.pitch_deg.len() > 12 {
+            return Err(JobError::invalid(
+                src,
+                "tool.pitch_deg",
+                format!("{:?}", t.pitch_deg),
+                "1 to 12 flutes",
+            ));
+        }
+        for (i, p) in t.pitch_deg.iter().enumerate() {
+            if !(p.is_finite() && *p > 0.0) {
+                return Err(JobError::invalid(
+                    src,
+                    "tool.pitch_deg",
+                    format!("{p} (flute {i})"),
+                    "pitch > 0°",
+                ));
+            }
+        }
+        let sum: f64 = t.pitch_deg.iter().sum();
+        if (sum - 360.0).abs() > 1e-6 {
+            return Err(JobError::invalid(
+                src,
+                "tool.pitch_deg",
+                format!("{:?} (sum {sum})", t.pitch_deg),
+                "pitches summing to 360°",
+            ));
+        }
+        let c = &self.cutting;
+        check(
+            src,
+            "cutting.spindle_speed_rpm",
+            c.spindle_speed_rpm,
+            |v| v > 0.0 && v <= 100_000.0,
+            "0 < N ≤ 100000 rpm",
+        )?;
+        check(
+            src,
+            "cutting.feed_per_tooth_mm",
+            c.feed_per_tooth_mm,
+            |v| v > 0.0 && v <= 2.0,
+            "0 < f_z ≤ 2 mm/tooth",
+        )?;
+        if !(1..=200).contains(&c.axial_slices) {
+            return Err(JobError::invalid(
+                src,
+                "cutting.axial_slices",
+                c.axial_slices,
+                "1 ≤ slices ≤ 200",
+            ));
+        }
+        for (i, k) in c.shear_coefficients_mpa.iter().enumerate() {
+            check(
+                src,
+                "cutting.shear_coefficients_mpa",
+                *k,
+                |v| (0.0..=1e5).contains(&v),
+                &format!("0 ≤ K_{}c ≤ 1e5 MPa", ["t", "r", "a"][i]),
+            )?;
+        }
+        for (i, k) in c.edge_coefficients_n_per_mm.iter().enumerate() {
+            check(
+                src,
+                "cutting.edge_coefficients_n_per_mm",
+                *k,
+                |v| (0.0..=1e4).contains(&v),
+                &format!("0 ≤ K_{}e ≤ 1e4 N/mm", ["t", "r", "a"][i]),
+            )?;
+        }
+        if let Some(e) = &c.engine {
+            if e != "analytic" && e != "dexel" {
+                return Err(JobError::invalid(
+                    src,
+                    "cutting.engine",
+                    format!("{e:?}"),
+                    "\"analytic\" or \"dexel\"",
+                ));
+            }
+        }
+        if let Some(s) = c.dexel_spacing_mm {
+            check(
+                src,
+                "cutting.dexel_spacing_mm",
+                s,
+                |v| v >= 0.005 && v <= 5.0,
+                "0.005 ≤ spacing ≤ 5 mm",
+            )?;
+        }
+        let s = &self.stock;
+        for i in 0..3 {
+            if !(s.min_mm[i].is_finite() && s.max_mm[i].is_finite() && s.max_mm[i] > s.min_mm[i]) {
+                return Err(JobError::invalid(
+                    src,
+                    "stock.max_mm",
+                    format!("{:?} with min_mm {:?}", s.max_mm, s.min_mm),
+                    "max_mm > min_mm on every axis",
+                ));
+            }
+        }
+        let r = &self.robot;
+        if let Some(m) = &r.model {
+            if m != "rigid" && m != "flexible" {
+                return Err(JobError::invalid(
+                    src,
+                    "robot.model",
+                    format!("{m:?}"),
+                    "\"rigid\" or \"flexible\"",
+                ));
+            }
+        }
+        for (key, v) in [
+            ("robot.base_position_mm", &r.base_position_mm[..]),
+            ("robot.base_rpy_deg", &r.base_rpy_deg[..]),
+            ("robot.tool_offset_mm", &r.tool_offset_mm[..]),
+            (
+                "robot.reference_configuration_deg",
+                &r.reference_configuration_deg[..],
+            ),
+            ("path.start_mm", &self.path.start_mm[..]),
+            ("path.end_mm", &self.path.end_mm[..]),
+            ("path.tool_axis", &self.path.tool_axis[..]),
+        ] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(JobError::invalid(
+                    src,
+                    key,
+                    format!("{v:?}"),
+                    "finite numbers",
+                ));
+            }
+        }
+        let len = norm3(sub3(self.path.end_mm, self.path.start_mm));
+        if len < 1e-3 {
+            return Err(JobError::invalid(
+                src,
+                "path.end_mm",
+                format!("{:?}", self.path.end_mm),
+                "an end point distinct from path.start_mm",
+            ));
+        }
+        if norm3(self.path.tool_axis) < 1e-9 {
+            return Err(JobError::invalid(
+                src,
+                "path.tool_axis",
+                format!("{:?}", self.path.tool_axis),
+                "a non-zero direction",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Time step (s).
+    pub fn dt(&self) -> f64 {
+        self.simulation.dt_s
+    }
+
+    /// Number of flutes.
+    pub fn flutes(&self) -> usize {
+        self.tool.pitch_deg.len()
+    }
+
+    /// Spindle speed Ω (rad/s).
+    pub fn spindle_speed(&self) -> f64 {
+        self.cutting.spindle_speed_rpm * 2.0 * std::f64::consts::PI / 60.0
+    }
+
+    /// Nominal feed rate v_f = f_z · z · N (m/s).
+    pub fn feed_rate(&self) -> f64 {
+        self.cutting.feed_per_tooth_mm
+            * 1e-3
+            * self.flutes() as f64
+            * self.cutting.spindle_speed_rpm
+            / 60.0
+    }
+
+    /// Path start and end (m).
+    pub fn path_endpoints(&self) -> ([f64; 3], [f64; 3]) {
+        (mm3(self.path.start_mm), mm3(self.path.end_mm))
+    }
+
+    /// Unit tool axis (TCP +z) in the world.
+    pub fn tool_axis(&self) -> [f64; 3] {
+        let a = self.path.tool_axis;
+        let n = norm3(a);
+        [a[0] / n, a[1] / n, a[2] / n]
+    }
+
+    /// Number of steps of a run at constant feed over the straight path (both ends included).
+    pub fn straight_steps(&self) -> u64 {
+        let (a, b) = self.path_endpoints();
+        let duration = norm3(sub3(b, a)) / self.feed_rate();
+        (duration / self.dt()).ceil() as u64 + 1
+    }
+}
+
+/// mm → m for a 3-vector.
+pub fn mm3(v: [f64; 3]) -> [f64; 3] {
+    [v[0] * 1e-3, v[1] * 1e-3, v[2] * 1e-3]
+}
+
+fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm3(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub const SAMPLE: &str = r#"
+[simulation]
+dt_s = 1e-4
+
+[tool]
+diameter_mm = 10.0
+pitch_deg = [170.0, 190.0]
+helix_deg = 30.0
+flute_length_mm = 25.0
+
+[cutting]
+spindle_speed_rpm = 11250.0
+feed_per_tooth_mm = 0.1
+axial_slices = 16
+shear_coefficients_mpa = [733.5, 346.5, 127.9]
+edge_coefficients_n_per_mm = [13.0, 10.0, 2.8]
+
+[stock]
+min_mm = [1350.0, 0.0, 300.0]
+max_mm = [1450.0, 50.0, 330.0]
+
+[robot]
+base_position_mm = [0.0, 0.0, 0.0]
+base_rpy_deg = [0.0, 0.0, 0.0]
+tool_offset_mm = [0.0, 0.0, 250.0]
+reference_configuration_deg = [0.0, 45.0, 90.0, 0.0, 45.0, 0.0]
+
+[path]
+start_mm = [1340.0, 5.0, 328.0]
+end_mm = [1460.0, 5.0, 328.0]
+tool_axis = [0.0, 0.0, -1.0]
+"#;
+
+    fn src(text: &str) -> JobSource {
+        JobSource {
+            file: "job.toml".into(),
+            text: text.into(),
+        }
+    }
+
+    #[test]
+    fn sample_parses_and_converts() {
+        let job = Job::parse(&src(SAMPLE)).expect("valid job");
+        assert_eq!(job.flutes(), 2);
+        assert!((job.feed_rate() - 0.0375).abs() < 1e-12);
+        assert!((job.spindle_speed() - 11250.0 * std::f64::consts::PI / 30.0).abs() < 1e-9);
+        assert_eq!(
+            job.straight_steps(),
+            (0.12 / 0.0375 / 1e-4_f64).ceil() as u64 + 1
+        );
+    }
+
+    #[test]
+    fn negative_feed_names_key_and_line() {
+        let text = SAMPLE.replace("feed_per_tooth_mm = 0.1", "feed_per_tooth_mm = -0.1");
+        let e = Job::parse(&src(&text)).unwrap_err().to_string();
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("feed_per_tooth_mm"))
+            .unwrap()
+            + 1;
+        assert!(e.contains("cutting.feed_per_tooth_mm"), "{e}");
+        assert!(e.contains(&format!("job.toml:{line}:")), "{e}");
+        assert!(e.contains("-0.1"), "{e}");
+    }
+
+    #[test]
+    fn unknown_key_names_line() {
+        let text = SAMPLE.replace("helix_deg = 30.0", "helix_deg = 30.0\nhelix_angle = 3");
+        let e = Job::parse(&src(&text)).unwrap_err().to_string();
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("helix_angle"))
+            .unwrap()
+            + 1;
+        assert!(e.contains("helix_angle"), "{e}");
+        assert!(e.contains(&format!("job.toml:{line}:")), "{e}");
+    }
+
+    #[test]
+    fn missing_field_is_named() {
+        let text = SAMPLE.replace("axial_slices = 16\n", "");
+        let e = Job::parse(&src(&text)).unwrap_err().to_string();
+        assert!(e.contains("axial_slices"), "{e}");
+        assert!(e.starts_with("job.toml:"), "{e}");
+    }
+
+    #[test]
+    fn pitch_sum_checked() {
+        let text = SAMPLE.replace("[170.0, 190.0]", "[170.0, 180.0]");
+        let e = Job::parse(&src(&text)).unwrap_err().to_string();
+        assert!(e.contains("tool.pitch_deg") && e.contains("360"), "{e}");
+    }
+}

@@ -1,0 +1,310 @@
+//! The messages that cross process boundaries each time step.
+//!
+//! Every message is `#[repr(C)]`, `Copy` and [`ZeroCopySend`] with an explicit, versioned type name, so that
+//! iceoryx2 can place it in shared memory and a peer compiled separately (another cutter, another robot model)
+//! can check it speaks the same layout. No nalgebra types: positions are `[f64; 3]` (m), orientations are unit
+//! quaternions `[x, y, z, w]` (nalgebra's coordinate order), velocities m/s and rad/s, forces N, moments N·m, all
+//! in the world frame. The TCP frame sits at the tool tip centre with +z along the tool axis from the spindle
+//! toward the tip.
+//!
+//! Layout is pinned by compile-time size assertions at the bottom of this file: a change of any message is a
+//! change of [`SCHEMA_VERSION`].
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Version of the message schema; peers refuse messages of another version.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Common header of every message.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vm::Header.v1")]
+pub struct Header {
+    /// [`SCHEMA_VERSION`] of the sender.
+    pub schema_version: u32,
+    /// Sender role ([`crate::Role`] as u32).
+    pub sender: u32,
+    /// Identifier of the run this message belongs to (chosen by the optimiser, one per co-simulation run).
+    pub run_id: u64,
+    /// Time-step index n (0-based within the run).
+    pub step: u64,
+    /// Simulation time t_n = n·dt (s).
+    pub time: f64,
+}
+
+impl Header {
+    /// A header of the current schema.
+    pub fn new(sender: crate::Role, run_id: u64, step: u64, time: f64) -> Self {
+        Self {
+            schema_version: SCHEMA_VERSION,
+            sender: sender as u32,
+            run_id,
+            step,
+            time,
+        }
+    }
+}
+
+/// Commanded TCP motion at step n (optimiser → robot).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vm::Setpoint.v1")]
+pub struct Setpoint {
+    pub header: Header,
+    /// Commanded TCP position (m, world).
+    pub position: [f64; 3],
+    /// Commanded TCP orientation, unit quaternion [x, y, z, w].
+    pub orientation: [f64; 4],
+    /// Commanded linear velocity (m/s).
+    pub linear_velocity: [f64; 3],
+    /// Commanded angular velocity (rad/s).
+    pub angular_velocity: [f64; 3],
+    /// Commanded linear acceleration (m/s²).
+    pub linear_acceleration: [f64; 3],
+    /// Commanded angular acceleration (rad/s²).
+    pub angular_acceleration: [f64; 3],
+    /// Curvilinear abscissa on the path (m).
+    pub s: f64,
+    /// Feed ṡ along the path (m/s).
+    pub feed: f64,
+}
+
+/// Actual TCP state at t_n (robot → cutter and optimiser).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vm::TcpState.v1")]
+pub struct TcpState {
+    pub header: Header,
+    /// Actual TCP position, deformation included (m, world).
+    pub position: [f64; 3],
+    /// Actual TCP orientation, unit quaternion [x, y, z, w].
+    pub orientation: [f64; 4],
+    /// Actual linear velocity (m/s).
+    pub linear_velocity: [f64; 3],
+    /// Actual angular velocity (rad/s).
+    pub angular_velocity: [f64; 3],
+}
+
+/// Milling wrench at t_n (cutter → robot, also read by the optimiser).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vm::MillingForce.v1")]
+pub struct MillingForce {
+    pub header: Header,
+    /// Force on the tool by the workpiece (N, world).
+    pub force: [f64; 3],
+    /// Moment of the milling force about the TCP (N·m, world).
+    pub moment: [f64; 3],
+    /// 1 when at least one edge element cuts material, else 0.
+    pub in_cut: u32,
+    pub _reserved: u32,
+    /// Largest uncut chip thickness this step (m).
+    pub max_chip_thickness: f64,
+    /// Material volume removed this step (m³).
+    pub removed_volume: f64,
+}
+
+/// Kinds of [`Control`] messages.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControlKind {
+    /// Handshake request; peers answer with [`StatusKind::Ready`].
+    Hello = 1,
+    /// Start a run of `steps` steps of `dt` seconds.
+    RunStart = 2,
+    /// The run is complete; peers answer with [`StatusKind::RunDone`].
+    RunEnd = 3,
+    /// Exit cleanly with code 0.
+    Shutdown = 4,
+}
+
+/// Control message (optimiser → robot and cutter).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vm::Control.v1")]
+pub struct Control {
+    pub header: Header,
+    /// [`ControlKind`] as u32.
+    pub kind: u32,
+    /// 1: restore the initial state (stock, robot) before the run; 0: continue from the current state.
+    pub reset: u32,
+    /// Number of steps of the run (RunStart).
+    pub steps: u64,
+    /// Time step (s) (RunStart).
+    pub dt: f64,
+}
+
+impl Control {
+    /// Decoded kind.
+    pub fn kind(&self) -> Option<ControlKind> {
+        match self.kind {
+            1 => Some(ControlKind::Hello),
+            2 => Some(ControlKind::RunStart),
+            3 => Some(ControlKind::RunEnd),
+            4 => Some(ControlKind::Shutdown),
+            _ => None,
+        }
+    }
+}
+
+/// Kinds of [`Status`] messages.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StatusKind {
+    /// Answer to Hello: ports are up, schema matches.
+    Ready = 1,
+    /// Answer to RunEnd: all steps of the run were processed.
+    RunDone = 2,
+}
+
+/// Per-process status / acknowledgement (robot and cutter → optimiser).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vm::Status.v1")]
+pub struct Status {
+    pub header: Header,
+    /// [`StatusKind`] as u32.
+    pub kind: u32,
+    pub _reserved: u32,
+    /// Steps processed in the current run.
+    pub steps_done: u64,
+}
+
+impl Status {
+    /// Decoded kind.
+    pub fn kind(&self) -> Option<StatusKind> {
+        match self.kind {
+            1 => Some(StatusKind::Ready),
+            2 => Some(StatusKind::RunDone),
+            _ => None,
+        }
+    }
+}
+
+/// Length of the text carried by an [`Abort`].
+pub const ABORT_TEXT_LEN: usize = 240;
+
+/// A process gives up (failure or interruption); every process listens (all → all).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("vm::Abort.v1")]
+pub struct Abort {
+    pub header: Header,
+    /// Exit code the sender will use: 1 run failed, 2 bad input, 130 interrupted.
+    pub exit_code: u32,
+    /// Number of valid bytes in `text`.
+    pub text_len: u32,
+    /// UTF-8 reason, truncated at a character boundary.
+    pub text: [u8; ABORT_TEXT_LEN],
+}
+
+impl Abort {
+    /// Build an abort notice; the reason is truncated to [`ABORT_TEXT_LEN`] bytes at a character boundary.
+    pub fn new(header: Header, exit_code: u32, reason: &str) -> Self {
+        let mut text = [0u8; ABORT_TEXT_LEN];
+        let mut end = reason.len().min(ABORT_TEXT_LEN);
+        while !reason.is_char_boundary(end) {
+            end -= 1;
+        }
+        text[..end].copy_from_slice(&reason.as_bytes()[..end]);
+        Self {
+            header,
+            exit_code,
+            text_len: end as u32,
+            text,
+        }
+    }
+
+    /// The reason text.
+    pub fn reason(&self) -> &str {
+        let n = (self.text_len as usize).min(ABORT_TEXT_LEN);
+        std::str::from_utf8(&self.text[..n]).unwrap_or("<invalid utf-8>")
+    }
+}
+
+/// Finiteness check of every floating-point field, for validation at the boundary.
+pub trait Finite {
+    /// Name of the first non-finite field, if any.
+    fn first_non_finite(&self) -> Option<&'static str>;
+}
+
+fn bad3(v: &[f64]) -> bool {
+    v.iter().any(|x| !x.is_finite())
+}
+
+impl Finite for Setpoint {
+    fn first_non_finite(&self) -> Option<&'static str> {
+        [
+            ("time", !self.header.time.is_finite()),
+            ("position", bad3(&self.position)),
+            ("orientation", bad3(&self.orientation)),
+            ("linear_velocity", bad3(&self.linear_velocity)),
+            ("angular_velocity", bad3(&self.angular_velocity)),
+            ("linear_acceleration", bad3(&self.linear_acceleration)),
+            ("angular_acceleration", bad3(&self.angular_acceleration)),
+            ("s", !self.s.is_finite()),
+            ("feed", !self.feed.is_finite()),
+        ]
+        .into_iter()
+        .find(|(_, bad)| *bad)
+        .map(|(n, _)| n)
+    }
+}
+
+impl Finite for TcpState {
+    fn first_non_finite(&self) -> Option<&'static str> {
+        [
+            ("time", !self.header.time.is_finite()),
+            ("position", bad3(&self.position)),
+            ("orientation", bad3(&self.orientation)),
+            ("linear_velocity", bad3(&self.linear_velocity)),
+            ("angular_velocity", bad3(&self.angular_velocity)),
+        ]
+        .into_iter()
+        .find(|(_, bad)| *bad)
+        .map(|(n, _)| n)
+    }
+}
+
+impl Finite for MillingForce {
+    fn first_non_finite(&self) -> Option<&'static str> {
+        [
+            ("time", !self.header.time.is_finite()),
+            ("force", bad3(&self.force)),
+            ("moment", bad3(&self.moment)),
+            ("max_chip_thickness", !self.max_chip_thickness.is_finite()),
+            ("removed_volume", !self.removed_volume.is_finite()),
+        ]
+        .into_iter()
+        .find(|(_, bad)| *bad)
+        .map(|(n, _)| n)
+    }
+}
+
+impl Finite for Control {
+    fn first_non_finite(&self) -> Option<&'static str> {
+        if !self.dt.is_finite() {
+            Some("dt")
+        } else if !self.header.time.is_finite() {
+            Some("time")
+        } else {
+            None
+        }
+    }
+}
+
+impl Finite for Status {
+    fn first_non_finite(&self) -> Option<&'static str> {
+        (!self.header.time.is_finite()).then_some("time")
+    }
+}
+
+// Compile-time layout assertions: changing any of these is a schema change.
+const _: () = assert!(core::mem::size_of::<Header>() == 32);
+const _: () = assert!(core::mem::size_of::<Setpoint>() == 32 + 8 * (3 + 4 + 3 * 4 + 2));
+const _: () = assert!(core::mem::size_of::<TcpState>() == 32 + 8 * (3 + 4 + 3 + 3));
+const _: () = assert!(core::mem::size_of::<MillingForce>() == 32 + 8 * 6 + 8 + 16);
+const _: () = assert!(core::mem::size_of::<Control>() == 32 + 8 + 16);
+const _: () = assert!(core::mem::size_of::<Status>() == 32 + 8 + 8);
+const _: () = assert!(core::mem::size_of::<Abort>() == 32 + 8 + ABORT_TEXT_LEN);
+const _: () = assert!(core::mem::align_of::<Setpoint>() == 8);

@@ -1,0 +1,89 @@
+//! The transport: one small trait, two implementations.
+//!
+//! - [`iox::IoxTransport`]: iceoryx2 `ipc` services between processes (zero-copy publish-subscribe for the
+//!   messages, one event service per role to wake a blocked receiver).
+//! - [`inproc::InprocTransport`]: crossbeam channels between threads of one process.
+//!
+//! The endpoint code ([`crate::Endpoint`]) is the same over both: it spins briefly, then blocks in
+//! [`Transport::wait`] with a deadline; it never spins forever.
+
+pub mod inproc;
+pub mod iox;
+
+use std::time::Duration;
+
+use crate::messages::{Abort, Control, MillingForce, Setpoint, Status, TcpState};
+use crate::names::{Channel, Role};
+
+/// Any message of the contract.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Message {
+    Setpoint(Setpoint),
+    Tcp(TcpState),
+    Force(MillingForce),
+    Control(Control),
+    Status(Status),
+    Abort(Abort),
+}
+
+impl Message {
+    /// The channel this message travels on.
+    pub fn channel(&self) -> Channel {
+        match self {
+            Message::Setpoint(_) => Channel::Setpoint,
+            Message::Tcp(_) => Channel::Tcp,
+            Message::Force(_) => Channel::Force,
+            Message::Control(_) => Channel::Control,
+            Message::Status(_) => Channel::Status,
+            Message::Abort(_) => Channel::Abort,
+        }
+    }
+}
+
+/// Errors of the transport layer itself.
+#[derive(Debug, thiserror::Error)]
+pub enum TransportError {
+    /// Setting up a port or service failed.
+    #[error("cannot set up {what}: {reason}")]
+    Setup { what: String, reason: String },
+    /// Sending failed.
+    #[error("cannot send on {channel}: {reason}")]
+    Send {
+        channel: &'static str,
+        reason: String,
+    },
+    /// Receiving failed.
+    #[error("cannot receive on {channel}: {reason}")]
+    Receive {
+        channel: &'static str,
+        reason: String,
+    },
+    /// This role may not publish on that channel.
+    #[error("{role} does not publish on {channel}")]
+    NotAPublisher { role: Role, channel: &'static str },
+}
+
+/// Liveness of a peer process as seen by the transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PeerLiveness {
+    /// The peer's node exists and its process runs.
+    Alive,
+    /// The peer's process died without cleaning up (its stale resources were removed).
+    Dead,
+    /// No node of that peer exists (not started yet, or exited).
+    Absent,
+}
+
+/// What a process needs from a transport.
+pub trait Transport {
+    /// The role of this endpoint.
+    fn role(&self) -> Role;
+    /// Publish a message on its channel and wake its subscribers.
+    fn send(&mut self, msg: &Message) -> Result<(), TransportError>;
+    /// Take the next received message, if any, without blocking. Abort notices come first.
+    fn try_recv(&mut self) -> Result<Option<Message>, TransportError>;
+    /// Block until a message may be available or `timeout` elapsed.
+    fn wait(&mut self, timeout: Duration) -> Result<(), TransportError>;
+    /// Liveness of a peer.
+    fn peer_liveness(&mut self, peer: Role) -> PeerLiveness;
+}

@@ -1,0 +1,172 @@
+//! Both transports deliver every message to exactly the subscriber roles of its channel, wake blocked
+//! receivers, report liveness, and the iceoryx2 one leaves no file of its prefix behind.
+
+use std::time::{Duration, Instant};
+
+use ipc_types::names::{file_prefix, fresh_prefix};
+use ipc_types::*;
+
+fn sp(step: u64) -> Setpoint {
+    Setpoint {
+        header: Header::new(Role::Optimiser, 1, step, step as f64 * 1e-4),
+        feed: 0.0375,
+        ..Default::default()
+    }
+}
+
+fn leftovers(prefix: &str) -> Vec<String> {
+    let fp = file_prefix(prefix);
+    let mut out = Vec::new();
+    for dir in ["/dev/shm", "/tmp/iceoryx2"] {
+        visit(std::path::Path::new(dir), &fp, &mut out);
+    }
+    out
+}
+
+fn visit(dir: &std::path::Path, fp: &str, out: &mut Vec<String>) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with(fp))
+        {
+            out.push(p.display().to_string());
+        }
+        if p.is_dir() {
+            visit(&p, fp, out);
+        }
+    }
+}
+
+fn exchange<T: Transport>(opt: T, robot: T, cutter: T) {
+    let mut opt = Endpoint::new(opt, WaitConfig::default());
+    let mut robot = Endpoint::new(robot, WaitConfig::default());
+    let mut cutter = Endpoint::new(cutter, WaitConfig::default());
+    for e in [&mut opt, &mut robot, &mut cutter] {
+        e.begin_run(1);
+    }
+    for n in 0..10 {
+        opt.send(&Message::Setpoint(sp(n))).unwrap();
+    }
+    for n in 0..10 {
+        let s = robot.recv_setpoint(n).unwrap();
+        assert_eq!(s.header.step, n);
+        let tcp = TcpState {
+            header: robot.header(n, s.header.time),
+            position: [n as f64, 0.0, 0.0],
+            ..Default::default()
+        };
+        robot.send(&Message::Tcp(tcp)).unwrap();
+        let t = cutter.recv_tcp(n).unwrap();
+        assert_eq!(t.position[0], n as f64);
+        let f = MillingForce {
+            header: cutter.header(n, t.header.time),
+            force: [1.0, 2.0, 3.0],
+            ..Default::default()
+        };
+        cutter.send(&Message::Force(f)).unwrap();
+        assert_eq!(robot.recv_force(n).unwrap().force, [1.0, 2.0, 3.0]);
+        assert_eq!(opt.recv_tcp(n).unwrap().position[0], n as f64);
+        assert_eq!(opt.recv_force(n).unwrap().header.step, n);
+    }
+    // Step mismatch is a protocol error naming the peer and the step.
+    opt.send(&Message::Setpoint(sp(12))).unwrap();
+    let e = robot.recv_setpoint(10).unwrap_err().to_string();
+    assert!(
+        e.contains("optimiser") && e.contains("step 10") && e.contains("12"),
+        "{e}"
+    );
+    // Non-finite values are refused.
+    let mut bad = sp(0);
+    bad.header.run_id = 2;
+    bad.position[1] = f64::NAN;
+    robot.begin_run(2);
+    opt.send(&Message::Setpoint(bad)).unwrap();
+    let e = robot.recv_setpoint(0).unwrap_err().to_string();
+    assert!(e.contains("position") && e.contains("not finite"), "{e}");
+    // Abort reaches the others.
+    cutter.send_abort(1, "dexel failure");
+    let e = opt.recv_tcp(99).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            CosimError::PeerAborted {
+                peer: Role::Cutter,
+                exit_code: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn inproc_exchange() {
+    let [o, r, c] = inproc::inproc_set();
+    exchange(o, r, c);
+}
+
+#[test]
+fn iox_exchange_and_cleanup() {
+    let prefix = fresh_prefix();
+    {
+        let o = iox::IoxTransport::new(&prefix, Role::Optimiser).unwrap();
+        let r = iox::IoxTransport::new(&prefix, Role::Robot).unwrap();
+        let c = iox::IoxTransport::new(&prefix, Role::Cutter).unwrap();
+        assert!(
+            !leftovers(&prefix).is_empty(),
+            "iceoryx2 files must carry the co-simulation prefix"
+        );
+        exchange(o, r, c);
+    }
+    assert_eq!(leftovers(&prefix), Vec::<String>::new());
+}
+
+#[test]
+fn timeout_names_peer_and_does_not_spin_forever() {
+    let [o, r, _c] = inproc::inproc_set();
+    let wait = WaitConfig {
+        deadline: Duration::from_millis(300),
+        ..Default::default()
+    };
+    let mut robot = Endpoint::new(r, wait);
+    let _keep = o;
+    let t0 = Instant::now();
+    let e = robot.recv_setpoint(0).unwrap_err();
+    assert!(t0.elapsed() >= Duration::from_millis(300));
+    assert!(
+        matches!(
+            e,
+            CosimError::PeerTimeout {
+                peer: Role::Optimiser,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn dead_peer_detected_before_deadline() {
+    let [o, r, c] = inproc::inproc_set();
+    let wait = WaitConfig {
+        deadline: Duration::from_secs(30),
+        ..Default::default()
+    };
+    let mut robot = Endpoint::new(r, wait);
+    let _o = o;
+    drop(c);
+    let e = robot.recv_force(0).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            CosimError::PeerDied {
+                peer: Role::Cutter,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
