@@ -370,7 +370,7 @@ impl Job {
                 src,
                 "cutting.dexel_spacing_mm",
                 s,
-                |v| v >= 0.005 && v <= 5.0,
+                |v| (0.005..=5.0).contains(&v),
                 "0.005 ≤ spacing ≤ 5 mm",
             )?;
         }
