@@ -7,13 +7,16 @@
 //! * [`analytic`]: `AnalyticEngine`, h = f_z·sin φ against a box stock.
 
 pub mod analytic;
+pub mod dexel;
 pub mod engine;
 pub mod error;
 pub mod mechanistic;
+pub mod node;
 pub mod stock;
 pub mod tool;
 
 pub use analytic::AnalyticEngine;
+pub use dexel::{DexelEngine, DexelParameters};
 pub use engine::{CutResult, CutterEngine, ToolState};
 pub use error::CutterError;
 pub use mechanistic::{MechanisticModel, WrenchSum};

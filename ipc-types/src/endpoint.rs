@@ -538,3 +538,47 @@ fn take_data<M: DataMsg>(
     }
     Ok(None)
 }
+
+/// The per-run work of a peer process (robot or cutter), driven by [`serve`].
+pub trait StepLoop {
+    /// Error of the process; protocol and peer failures convert into it.
+    type Error: From<CosimError>;
+    /// Run the steps of one run announced by `start` (a RunStart control); returns the steps processed.
+    fn run<T: Transport>(&mut self, ep: &mut Endpoint<T>, start: &Control) -> Result<u64, Self::Error>;
+}
+
+/// The control loop of a peer process: answer the handshake, run each announced run, acknowledge its end,
+/// exit on Shutdown. The first command may take [`WaitConfig::startup_deadline`]; later ones
+/// [`WaitConfig::idle_deadline`] (a dead optimiser is detected at once).
+pub fn serve<T: Transport, L: StepLoop>(ep: &mut Endpoint<T>, l: &mut L) -> Result<(), L::Error> {
+    let mut phase = Phase::Startup;
+    let mut steps_done = 0;
+    loop {
+        let c = ep.recv_control(phase)?;
+        phase = Phase::Idle;
+        match c.kind() {
+            Some(ControlKind::Hello) => {
+                let st = Status { header: ep.header(0, 0.0), kind: StatusKind::Ready as u32, ..Default::default() };
+                ep.send(&Message::Status(st))?;
+            }
+            Some(ControlKind::RunStart) => {
+                ep.begin_run(c.header.run_id);
+                steps_done = l.run(ep, &c)?;
+            }
+            Some(ControlKind::RunEnd) => {
+                let st = Status {
+                    header: ep.header(steps_done, 0.0),
+                    kind: StatusKind::RunDone as u32,
+                    steps_done,
+                    ..Default::default()
+                };
+                ep.send(&Message::Status(st))?;
+            }
+            Some(ControlKind::Shutdown) => return Ok(()),
+            None => {
+                let reason = format!("unknown control kind {}", c.kind);
+                return Err(CosimError::Protocol { peer: Role::Optimiser, step: c.header.step, reason }.into());
+            }
+        }
+    }
+}

@@ -160,6 +160,10 @@ pub struct CuttingSection {
     /// Dexel spacing (mm) of the tri-dexel engine (default: the engine's default).
     #[serde(default)]
     pub dexel_spacing_mm: Option<f64>,
+    /// Height of the axial band above the tool tip cut into `axial_slices` slices (mm); material above it makes
+    /// no force. Default: the flute length. Set it a little above the axial depth of cut.
+    #[serde(default)]
+    pub sliced_height_mm: Option<f64>,
 }
 
 /// Workpiece stock, an axis-aligned box in the world frame.
@@ -373,6 +377,10 @@ impl Job {
                 |v| (0.005..=5.0).contains(&v),
                 "0.005 ≤ spacing ≤ 5 mm",
             )?;
+        }
+        if let Some(h) = c.sliced_height_mm {
+            let fl = self.tool.flute_length_mm;
+            check(src, "cutting.sliced_height_mm", h, |v| v > 0.0 && v <= fl, &format!("0 < height ≤ flute length {fl} mm"))?;
         }
         let s = &self.stock;
         for i in 0..3 {

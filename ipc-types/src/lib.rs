@@ -39,13 +39,15 @@
 //!
 //! The job file schema shared by all processes lives in [`job`]: it is the other half of the contract.
 
+pub mod csv;
 pub mod endpoint;
 pub mod job;
 pub mod messages;
 pub mod names;
+pub mod process;
 pub mod transport;
 
-pub use endpoint::{exit_code, CosimError, Endpoint, Phase, WaitConfig};
+pub use endpoint::{exit_code, serve, CosimError, Endpoint, Phase, StepLoop, WaitConfig};
 pub use messages::*;
 pub use names::{Channel, Role};
 pub use transport::{inproc, iox, Message, PeerLiveness, Transport, TransportError};

@@ -5,6 +5,7 @@
 pub mod error;
 pub mod flexible;
 pub mod kinematics;
+pub mod node;
 pub mod rigid;
 pub mod sample_models;
 pub mod sim;

@@ -1,1 +1,143 @@
-fn main() {}
+//! robot-proc: CLI and glue around the robot library (see `robot_proc::node`).
+
+mod cli;
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Parser;
+use ipc_types::job::Job;
+use ipc_types::process::{abort_peers, init_tracing, interrupt_flag, print_error, read_text};
+use ipc_types::{exit_code, iox::IoxTransport, serve, Endpoint, Role, WaitConfig};
+use robot_proc::node::{model_from_job, run_standalone, NodeError, RobotLoop};
+
+use cli::{Cli, Command};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_tracing(&cli.log_level);
+    ExitCode::from(real_main(cli) as u8)
+}
+
+fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
+    print_error("robot-proc", err);
+    if let Some(p) = prefix {
+        abort_peers(p, Role::Robot, code, &format!("robot: {err}"));
+    }
+    code
+}
+
+fn real_main(cli: Cli) -> i32 {
+    match cli.command {
+        Command::Run { job, prefix, model, deadline_s, spin_us } => {
+            if let Err(e) = ipc_types::names::validate_prefix(&prefix) {
+                eprintln!("robot-proc: error: {e}");
+                return exit_code::BAD_INPUT;
+            }
+            if !(deadline_s.is_finite() && deadline_s > 0.0 && deadline_s <= 3600.0) {
+                eprintln!("robot-proc: error: --deadline-s {deadline_s} outside (0, 3600] s");
+                return exit_code::BAD_INPUT;
+            }
+            let flag = match interrupt_flag() {
+                Ok(f) => f,
+                Err(e) => {
+                    eprintln!("robot-proc: error: {e}");
+                    return exit_code::RUN_FAILED;
+                }
+            };
+            let (job, _src) = match Job::load(&job) {
+                Ok(j) => j,
+                Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
+            };
+            let name = model.or(job.robot.model.clone()).unwrap_or_else(|| "rigid".into());
+            let robot = match model_from_job(&job, &name) {
+                Ok(m) => m,
+                Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
+            };
+            let transport = match IoxTransport::new(&prefix, Role::Robot) {
+                Ok(t) => t,
+                Err(e) => return fail(None, exit_code::RUN_FAILED, &e),
+            };
+            let wait = WaitConfig {
+                deadline: Duration::from_secs_f64(deadline_s),
+                spin: Duration::from_micros(spin_us),
+                ..Default::default()
+            };
+            let mut ep = Endpoint::new(transport, wait).with_interrupt(flag);
+            let mut lp = RobotLoop::new(robot);
+            tracing::info!(model = name, prefix, "robot-proc ready");
+            match serve(&mut ep, &mut lp) {
+                Ok(()) => exit_code::OK,
+                Err(e) => {
+                    let code = match &e {
+                        NodeError::Cosim(c) => c.exit_code(),
+                        NodeError::Model { .. } => exit_code::RUN_FAILED,
+                    };
+                    print_error("robot-proc", &e);
+                    // Peers that aborted already know; tell the others.
+                    if !matches!(e, NodeError::Cosim(ipc_types::CosimError::PeerAborted { .. })) {
+                        ep.send_abort(code, &format!("robot: {e}"));
+                    }
+                    code
+                }
+            }
+        }
+        Command::Standalone { job, setpoints, forces, out, model } => {
+            let (job, _) = match Job::load(&job) {
+                Ok(j) => j,
+                Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+            };
+            let read = read_text;
+            let sp_text = match read(&setpoints) {
+                Ok(t) => t,
+                Err(e) => {
+                    eprintln!("robot-proc: error: {e}");
+                    return exit_code::BAD_INPUT;
+                }
+            };
+            let sps = match ipc_types::csv::read_setpoints(&setpoints.display().to_string(), &sp_text) {
+                Ok(s) => s,
+                Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+            };
+            let fs = match &forces {
+                None => Vec::new(),
+                Some(p) => match read(p).map(|t| ipc_types::csv::read_forces(&p.display().to_string(), &t)) {
+                    Ok(Ok(f)) => f,
+                    Ok(Err(e)) => return fail(None, exit_code::BAD_INPUT, &e),
+                    Err(e) => {
+                        eprintln!("robot-proc: error: {e}");
+                        return exit_code::BAD_INPUT;
+                    }
+                },
+            };
+            let name = model.or(job.robot.model.clone()).unwrap_or_else(|| "rigid".into());
+            let mut robot = match model_from_job(&job, &name) {
+                Ok(m) => m,
+                Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+            };
+            let states = match run_standalone(robot.as_mut(), &sps, &fs, job.dt()) {
+                Ok(s) => s,
+                Err(e) => return fail(None, exit_code::RUN_FAILED, &e),
+            };
+            let mut text = String::from(ipc_types::csv::TCP_COLUMNS);
+            text.push('\n');
+            for s in &states {
+                text.push_str(&ipc_types::csv::tcp_row(s));
+                text.push('\n');
+            }
+            if let Err(e) = std::fs::write(&out, text) {
+                eprintln!("robot-proc: error: cannot write {}: {e}", out.display());
+                return exit_code::RUN_FAILED;
+            }
+            exit_code::OK
+        }
+        Command::Cleanup { prefix } => match ipc_types::iox::cleanup_dead_nodes(&prefix) {
+            Ok(n) => {
+                let files = ipc_types::iox::remove_domain_files_if_unused(&prefix);
+                println!("cleaned {n} dead node(s), removed {} domain file(s)", files.len());
+                exit_code::OK
+            }
+            Err(e) => fail(None, exit_code::BAD_INPUT, &e),
+        },
+    }
+}

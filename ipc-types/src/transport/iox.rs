@@ -385,14 +385,12 @@ impl Transport for IoxTransport {
     }
 
     fn wait(&mut self, timeout: Duration) -> Result<(), TransportError> {
-        self.inner()
-            .listener
-            .timed_wait(|_| {}, timeout)
-            .map(|_| ())
-            .map_err(|e| TransportError::Receive {
-                channel: "wake event",
-                reason: format!("{e:?}"),
-            })
+        match self.inner().listener.timed_wait(|_| {}, timeout) {
+            Ok(_) => Ok(()),
+            // A signal woke us up: the endpoint checks its interrupt flag next.
+            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(TransportError::Receive { channel: "wake event", reason: format!("{e:?}") }),
+        }
     }
 
     fn peer_liveness(&mut self, peer: Role) -> PeerLiveness {

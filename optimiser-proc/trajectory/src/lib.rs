@@ -5,14 +5,52 @@
 //!
 //! - [`gcode`]: CAM input, ISO 6983 subset → [`Program`] of motion blocks (SI units, program frame).
 //! - [`path`]: [`Path`], cubic Hermite sections between nodes H_i, orientation on SO(3), arc-length tables,
-//!   node editing for compensation against a kept nominal.
+//!   node editing for compensation against a kept nominal (s is always the NOMINAL abscissa).
 //! - [`lspb`]: [`SpeedProfile`], jerk-limited LSPB in s with local overlays.
-//! - [`setpoints`]: sampling of TCP pose, velocity and acceleration at a fixed time step.
+//! - [`mod@setpoints`]: sampling of TCP pose, velocity and acceleration at a fixed time step; [`Trajectory`]
+//!   bundles a path and a profile.
 //!
-//! Units: m, s, rad everywhere; mm, mm/min and rpm only inside the G-code parser.
+//! Units: m, s, rad everywhere; mm, mm/min and rpm only inside the G-code parser. Frames: positions and poses
+//! are `world_from_tcp` (TCP at the tool tip, +z_tcp from spindle to tip); the program frame is placed by
+//! [`PathParameters::world_from_program`].
+//!
+//! The optimiser's loop on the paper's case:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use trajectory::{Overlay, PathParameters, ProfileLimits, Trajectory};
+//!
+//! // Straight 0.15 m pass in x at vf = 37.5 mm/s, vertical tool, nodes every 1 mm.
+//! let mut traj = Trajectory::straight_line(
+//!     Vector3::new(0.80, -0.10, 0.30),
+//!     Vector3::new(0.95, -0.10, 0.30),
+//!     0.0375,
+//!     &PathParameters::default(),
+//!     ProfileLimits::default(),
+//! )?;
+//! let setpoints = traj.sample(1e-4)?; // 41 226 samples, t_n = n·1e-4 s
+//! assert_eq!(setpoints[0].s_dot, 0.0);
+//!
+//! // Compensation (mirroring): move the nodes by −e_i; s, the profile and the nominal reference are kept.
+//! let errors_at_nodes: Vec<Vector3<f64>> = traj.path.node_abscissae().iter()
+//!     .map(|_| Vector3::new(0.0, 60e-6, 0.0)).collect();
+//! let mirrored: Vec<Vector3<f64>> =
+//!     traj.path.node_displacements().iter().zip(&errors_at_nodes).map(|(d, e)| d - e).collect();
+//! traj.path.set_node_displacements(&mirrored)?;
+//! let sp = traj.setpoint_at(2.0);
+//! let offset = sp.pose.translation.vector - traj.nominal_position_at(sp.s);
+//! assert!((offset.y + 60e-6).abs() < 1e-12);
+//!
+//! // Feedrate optimisation: overlays on troubled sections; design variables = their levels.
+//! traj.set_overlays(&[Overlay::inside(0.010, 0.030, 0.030), Overlay::inside(0.130, 0.145, 0.030)])?;
+//! traj.profile = traj.profile.with_overlay_levels(&[0.025, 0.045])?;
+//! assert!((traj.profile.speed_at(0.02) - 0.025).abs() < 1e-12);
+//! # Ok::<(), trajectory::TrajectoryError>(())
+//! ```
 
 pub mod error;
 pub mod gcode;
+mod hermite;
 pub mod lspb;
 pub mod path;
 pub mod setpoints;

@@ -1,0 +1,249 @@
+//! Analytic engine: kinematic uncut chip thickness h = f_z·sin φ (Altintas, *Manufacturing Automation*,
+//! 2nd ed., §2.3) for a feed through a box stock, forces by the mechanistic model of Eqs. 2–4
+//! ([`crate::mechanistic`]).
+//!
+//! # Chip thickness and immersion angle
+//! For slice k at height u_k above the tip, let v_k = v + ω × (−u_k·â) be the velocity of the tool axis point of
+//! that slice (â = +z_tcp in the world frame, spindle rotation excluded) and v_⊥ = v_k − (v_k·â)â its part
+//! perpendicular to the axis; f̂ = v_⊥/|v_⊥| is the feed direction. The immersion angle φ of an edge element is
+//! the angle, measured in the cutting direction (clockwise seen from the spindle, Altintas' convention), from the
+//! direction n̂ = â × f̂ … i.e. Altintas' +y axis for a feed along +x … to the element's outward radial direction
+//! e_r, so that sin φ = e_r·f̂ (φ = 0: edge at the side where an up-milling cut starts; φ = 90°: edge pointing
+//! along the feed; φ = 180°: exit side of down milling). The chip thickness is
+//!
+//! h_j = f_z,j · sin φ,  with f_z,j = |v_⊥| · pitch_j / Ω
+//!
+//! (pitch_j = the angle from the previous flute, so variable pitch changes the chip load per tooth).
+//!
+//! # Engagement
+//! An element cuts when its point lies inside the stock box AND it is on the leading half (sin φ > 0, i.e. h > 0).
+//! Entry and exit transitions and up / down milling then follow from where the box is.
+//!
+//! # Limitations
+//! The material is the *raw box*: the model assumes that the material behind the tool was removed by the tool
+//! itself during a straight feed (no previous passes, no change of feed direction within one tooth period, no
+//! deflection history; v_⊥ = 0, a plunge, gives no force). The dexel engine has none of these limitations.
+//!
+//! # Removed volume
+//! For a straight feed the volume swept per unit time by slice k is |v_⊥|·w_k·dz, where w_k is the width,
+//! across the feed (along n̂), of the part of the leading half circle of slice k that lies inside the box. w_k
+//! is computed exactly: the box faces cut the half circle at angles found in closed form, and on [0, π] the
+//! n̂-coordinate R cos φ is monotonic. `removed_volume = dt·Σ_k |v_⊥,k|·w_k·dz` (material above the sliced band
+//! is not counted).
+
+use nalgebra::{Point3, Vector3};
+
+use crate::engine::{CutResult, CutterEngine, ToolState};
+use crate::error::CutterError;
+use crate::mechanistic::{MechanisticModel, WrenchSum};
+pub use crate::stock::StockBox;
+use crate::tool::{CuttingCoefficients, CuttingParameters, Tool};
+
+/// Analytic cutting engine (immutable model + per-step buffers).
+#[derive(Debug, Clone)]
+pub struct AnalyticEngine {
+    model: MechanisticModel,
+    stock: StockBox,
+    dt: f64,
+    chips: Vec<f64>,
+    angles: Vec<f64>,
+    widths: Vec<f64>,
+}
+
+impl AnalyticEngine {
+    /// Build from a validated tool, coefficients, cutting parameters and stock box; time step 1e-4 s until
+    /// [`CutterEngine::reset`] sets it.
+    pub fn new(
+        tool: Tool,
+        coefficients: CuttingCoefficients,
+        parameters: CuttingParameters,
+        stock: StockBox,
+    ) -> Result<Self, CutterError> {
+        stock.validate()?;
+        let model = MechanisticModel::new(tool, coefficients, parameters)?;
+        let n = model.n_elements();
+        let ns = model.n_slices();
+        Ok(Self {
+            model,
+            stock,
+            dt: 1e-4,
+            chips: vec![0.0; n],
+            angles: vec![0.0; n],
+            widths: vec![0.0; ns],
+        })
+    }
+
+    /// The mechanistic model.
+    pub fn model(&self) -> &MechanisticModel {
+        &self.model
+    }
+    /// The stock box.
+    pub fn stock(&self) -> &StockBox {
+        &self.stock
+    }
+    /// Chip thickness of every element at the last step (m), index j·n_slices + k.
+    pub fn chip_thickness(&self) -> &[f64] {
+        &self.chips
+    }
+    /// Angular position θ of every element at the last step (rad, TCP frame, unwrapped), same indexing.
+    pub fn element_angles(&self) -> &[f64] {
+        &self.angles
+    }
+    /// Engaged width w_k across the feed of each slice at the last step (m).
+    pub fn engaged_widths(&self) -> &[f64] {
+        &self.widths
+    }
+}
+
+/// Width across the feed (along `n`) of the part of the half circle c + R(sin φ·f + cos φ·n), φ ∈ [0, π],
+/// that lies inside `stock` (exact; `f`, `n` orthonormal).
+pub fn front_arc_width(
+    c: &Vector3<f64>,
+    f: &Vector3<f64>,
+    n: &Vector3<f64>,
+    radius: f64,
+    stock: &StockBox,
+) -> f64 {
+    use std::f64::consts::PI;
+    let mut cuts = [0.0f64; 14];
+    let mut m = 0;
+    cuts[m] = 0.0;
+    m += 1;
+    cuts[m] = PI;
+    m += 1;
+    for i in 0..3 {
+        let amp = radius * (f[i] * f[i] + n[i] * n[i]).sqrt();
+        if amp < 1e-15 {
+            continue;
+        }
+        let delta = n[i].atan2(f[i]);
+        for bound in [stock.min[i], stock.max[i]] {
+            let rhs = (bound - c[i]) / amp;
+            if rhs.abs() > 1.0 {
+                continue;
+            }
+            let a = rhs.asin();
+            for phi in [a - delta, PI - a - delta] {
+                let p = phi.rem_euclid(2.0 * PI);
+                if p > 0.0 && p < PI {
+                    cuts[m] = p;
+                    m += 1;
+                }
+            }
+        }
+    }
+    let cuts = &mut cuts[..m];
+    cuts.sort_unstable_by(f64::total_cmp);
+    let mut width = 0.0;
+    for w in cuts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b - a <= 0.0 {
+            continue;
+        }
+        let mid = 0.5 * (a + b);
+        let p = c + radius * (mid.sin() * f + mid.cos() * n);
+        if stock.contains(&Point3::from(p)) {
+            width += radius * (a.cos() - b.cos());
+        }
+    }
+    width
+}
+
+pub(crate) fn check_state(state: &ToolState) -> Result<(), CutterError> {
+    let q = state.pose.rotation.quaternion();
+    let finite = state.time.is_finite()
+        && state.pose.translation.vector.iter().all(|v| v.is_finite())
+        && q.coords.iter().all(|v| v.is_finite())
+        && state.linear_velocity.iter().all(|v| v.is_finite())
+        && state.angular_velocity.iter().all(|v| v.is_finite());
+    if finite {
+        Ok(())
+    } else {
+        Err(CutterError::InvalidInput {
+            time: state.time,
+            reason: "non-finite pose, velocity or time".into(),
+        })
+    }
+}
+
+impl CutterEngine for AnalyticEngine {
+    fn name(&self) -> &'static str {
+        "analytic"
+    }
+
+    fn reset(&mut self, dt: f64) {
+        self.dt = dt;
+        self.chips.fill(0.0);
+        self.widths.fill(0.0);
+    }
+
+    fn step(&mut self, state: &ToolState) -> Result<CutResult, CutterError> {
+        check_state(state)?;
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(CutterError::InvalidInput {
+                time: state.time,
+                reason: format!("time step dt = {}", self.dt),
+            });
+        }
+        let m = &self.model;
+        let rot = state.pose.rotation;
+        let tip = state.pose.translation.vector;
+        let axis = rot * Vector3::z();
+        let omega = m.spindle_speed();
+        let spindle_angle = omega * state.time;
+        let ns = m.n_slices();
+        let dz = m.slice_thickness();
+        let radius = m.radius();
+        let mut sum = WrenchSum::default();
+        let mut max_h = 0.0f64;
+        let mut volume_rate = 0.0;
+        for k in 0..ns {
+            let lever = -m.slice_height(k) * axis;
+            let vk = state.linear_velocity + state.angular_velocity.cross(&lever);
+            let v_perp = vk - vk.dot(&axis) * axis;
+            let speed = v_perp.norm();
+            if speed < 1e-12 {
+                for j in 0..m.n_flutes() {
+                    self.chips[j * ns + k] = 0.0;
+                    self.angles[j * ns + k] = m.element_angle(j, k, spindle_angle);
+                }
+                self.widths[k] = 0.0;
+                continue;
+            }
+            let f_hat = v_perp / speed;
+            let centre = tip + lever;
+            let n_hat = axis.cross(&f_hat);
+            let w = front_arc_width(&centre, &f_hat, &n_hat, radius, &self.stock);
+            self.widths[k] = w;
+            volume_rate += speed * w * dz;
+            for j in 0..m.n_flutes() {
+                let fz = speed * m.preceding_pitch(j) / omega;
+                let theta = m.element_angle(j, k, spindle_angle);
+                let p_tcp = m.element_position_tcp(k, theta);
+                let e_r = rot * Vector3::new(theta.cos(), theta.sin(), 0.0);
+                let sin_phi = e_r.dot(&f_hat);
+                let p_world = Point3::from(tip + rot * p_tcp);
+                let h = if sin_phi > 0.0 && self.stock.contains(&p_world) {
+                    fz * sin_phi
+                } else {
+                    0.0
+                };
+                self.chips[j * ns + k] = h;
+                self.angles[j * ns + k] = theta;
+                if h > 0.0 {
+                    let f = m.element_force_tcp(h, theta);
+                    sum.add(&p_tcp, &f);
+                    max_h = max_h.max(h);
+                }
+            }
+        }
+        let (force, moment) = sum.to_world(&state.pose);
+        Ok(CutResult {
+            force,
+            moment,
+            in_cut: max_h > 0.0,
+            max_chip_thickness: max_h,
+            removed_volume: volume_rate * self.dt,
+        })
+    }
+}

@@ -1,0 +1,61 @@
+//! Command line of cutter-proc.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+/// Cutting process of the virtual-machining co-simulation: receives the actual TCP state every step, removes
+/// material (tri-dexel engine) and publishes the milling wrench of the Altintas mechanistic model.
+#[derive(Debug, Parser)]
+#[command(name = "cutter-proc", version, after_help = ipc_types::process::EXIT_CODES_HELP)]
+pub struct Cli {
+    /// Log level (error, warn, info, debug, trace); RUST_LOG overrides.
+    #[arg(long, global = true, default_value = "warn")]
+    pub log_level: String,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Join a co-simulation as its cutter (iceoryx2 services `<prefix>/...`).
+    Run {
+        /// Job file (TOML) shared by the process set.
+        #[arg(long)]
+        job: PathBuf,
+        /// Service prefix of the process set.
+        #[arg(long)]
+        prefix: String,
+        /// Cutting engine: dexel or analytic (default: the job's cutting.engine, else analytic).
+        #[arg(long)]
+        engine: Option<String>,
+        /// Deadline for a peer's message during a run (s).
+        #[arg(long, default_value_t = 5.0)]
+        deadline_s: f64,
+        /// Busy-poll time before blocking on the wake event (µs).
+        #[arg(long, default_value_t = 20)]
+        spin_us: u64,
+    },
+    /// Run on its own: TCP-state (pose) CSV in, milling-force CSV out.
+    Standalone {
+        /// Job file (TOML).
+        #[arg(long)]
+        job: PathBuf,
+        /// TCP states CSV (columns of ipc_types::csv::TCP_COLUMNS), e.g. robot-proc standalone's output.
+        #[arg(long)]
+        poses: PathBuf,
+        /// Output milling-force CSV.
+        #[arg(long)]
+        out: PathBuf,
+        /// Cutting engine: dexel or analytic.
+        #[arg(long)]
+        engine: Option<String>,
+    },
+    /// Remove what dead processes of a co-simulation left in shared memory.
+    Cleanup {
+        /// Service prefix of the process set.
+        #[arg(long)]
+        prefix: String,
+    },
+}

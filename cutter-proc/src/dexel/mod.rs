@@ -1,0 +1,12 @@
+//! Tri-dexel workpiece engine (paper §2.1 and its ref. [23]): the stock as three orthogonal grids of dexels,
+//! tooth-resolved material removal, the uncut chip thickness read from the dexels and the forces of the shared
+//! mechanistic model (Eqs. 2–4). See [`engine`] for the method and its accuracy.
+
+pub mod engine;
+pub mod grid;
+pub mod intervals;
+pub mod stl;
+
+pub use engine::{DexelEngine, DexelParameters};
+pub use grid::{DexelGrid, TriDexel};
+pub use intervals::IntervalList;

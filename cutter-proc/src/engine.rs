@@ -1,0 +1,49 @@
+//! The cutting-engine interface shared by every engine (analytic, tri-dexel).
+//!
+//! Strong explicit coupling (paper §2.1): at step n the engine receives the actual TCP state of the robot,
+//! removes material (dexel engine) and returns the milling wrench F_n (Eqs. 2–4) that drives the robot's next step.
+//!
+//! Frames: the TCP frame sits at the tool tip centre, +z along the tool axis from the spindle toward the tip;
+//! the spindle turns right-handed about +z_tcp. Outputs are in the world frame, SI units.
+
+use nalgebra::{Isometry3, Vector3};
+
+use crate::error::CutterError;
+
+/// The state of the tool received from the robot at t_n.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolState {
+    /// Simulation time t_n (s); the spindle angle is Ω·t_n (deterministic).
+    pub time: f64,
+    /// Actual pose `world_from_tcp`.
+    pub pose: Isometry3<f64>,
+    /// Actual linear velocity of the TCP (m/s, world).
+    pub linear_velocity: Vector3<f64>,
+    /// Actual angular velocity of the tool frame, spindle rotation excluded (rad/s, world).
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// What an engine returns for one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CutResult {
+    /// Force ON the tool by the workpiece (N, world).
+    pub force: Vector3<f64>,
+    /// Moment of that force about the TCP point (N·m, world).
+    pub moment: Vector3<f64>,
+    /// True when at least one edge element cuts material.
+    pub in_cut: bool,
+    /// Largest uncut chip thickness over the edge elements this step (m).
+    pub max_chip_thickness: f64,
+    /// Volume removed this step (m³); the analytic engine reports the kinematic removal rate × dt.
+    pub removed_volume: f64,
+}
+
+/// A cutting engine.
+pub trait CutterEngine: Send {
+    /// Short name (`"analytic"`, `"dexel"`), for logs.
+    fn name(&self) -> &'static str;
+    /// Restore the initial stock and forget the previous pose (start of a new run); `dt` is the time step (s).
+    fn reset(&mut self, dt: f64);
+    /// Compute the milling wrench for the tool state at t_n (and remove material).
+    fn step(&mut self, state: &ToolState) -> Result<CutResult, CutterError>;
+}

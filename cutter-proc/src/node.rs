@@ -1,0 +1,164 @@
+//! Adapter between the cutting library and the co-simulation contract: engine construction from the job
+//! file, message ↔ nalgebra conversions, and the per-run step loop of paper §2.1's strong explicit coupling:
+//! receive TcpState_n, compute F_n (and remove material), publish it.
+
+use ipc_types::job::{mm3, Job};
+use ipc_types::{
+    Control, CosimError, Endpoint, Header, Message, MillingForce, Role, StepLoop, TcpState,
+    Transport,
+};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+
+use crate::analytic::AnalyticEngine;
+use crate::stock::StockBox;
+use crate::tool::{CuttingCoefficients, CuttingParameters, Tool};
+use crate::{CutResult, CutterEngine, CutterError, ToolState};
+
+/// Failure of the cutter process.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// The engine failed at a step.
+    #[error("cutting engine failed at step {step}: {source}")]
+    Engine { step: u64, source: CutterError },
+    /// Co-simulation failure (peer, protocol, interrupt).
+    #[error(transparent)]
+    Cosim(#[from] CosimError),
+}
+
+/// Engines selectable from the CLI / job file.
+pub const ENGINES: [&str; 2] = ["dexel", "analytic"];
+
+/// Tool, coefficients and cutting parameters of a job.
+pub fn case_from_job(
+    job: &Job,
+) -> Result<(Tool, CuttingCoefficients, CuttingParameters, StockBox), CutterError> {
+    let t = &job.tool;
+    let tool = Tool::from_mm_deg(t.diameter_mm, &t.pitch_deg, t.helix_deg, t.flute_length_mm)?;
+    let c = &job.cutting;
+    let [ktc, krc, kac] = c.shear_coefficients_mpa;
+    let [kte, kre, kae] = c.edge_coefficients_n_per_mm;
+    let coefficients = CuttingCoefficients::from_mpa_n_per_mm(ktc, krc, kac, kte, kre, kae);
+    let parameters = CuttingParameters {
+        spindle_speed: job.spindle_speed(),
+        axial_slices: c.axial_slices,
+        sliced_height: c.sliced_height_mm.unwrap_or(t.flute_length_mm) * 1e-3,
+    };
+    parameters.validate(&tool)?;
+    let stock = StockBox::new(mm3(job.stock.min_mm), mm3(job.stock.max_mm))?;
+    Ok((tool, coefficients, parameters, stock))
+}
+
+/// Build the engine `name` ("dexel" or "analytic") for a job.
+pub fn engine_from_job(job: &Job, name: &str) -> Result<Box<dyn CutterEngine>, CutterError> {
+    let (tool, coefficients, parameters, stock) = case_from_job(job)?;
+    match name {
+        "analytic" => Ok(Box::new(AnalyticEngine::new(
+            tool,
+            coefficients,
+            parameters,
+            stock,
+        )?)),
+        "dexel" => dexel_from_job(job, tool, coefficients, parameters, stock),
+        other => Err(CutterError::InvalidParameter {
+            name: "cutting engine".into(),
+            value: other.into(),
+            reason: format!("allowed: {}", ENGINES.join(", ")),
+        }),
+    }
+}
+
+fn dexel_from_job(
+    _job: &Job,
+    _tool: Tool,
+    _coefficients: CuttingCoefficients,
+    _parameters: CuttingParameters,
+    _stock: StockBox,
+) -> Result<Box<dyn CutterEngine>, CutterError> {
+    Err(CutterError::InvalidParameter {
+        name: "cutting engine".into(),
+        value: "dexel".into(),
+        reason: "the dexel engine is not wired to the job yet; use analytic".into(),
+    })
+}
+
+/// Decode a TCP state.
+pub fn tool_state(m: &TcpState) -> ToolState {
+    let o = m.orientation;
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(o[3], o[0], o[1], o[2]));
+    ToolState {
+        time: m.header.time,
+        pose: Isometry3::from_parts(
+            Translation3::new(m.position[0], m.position[1], m.position[2]),
+            q,
+        ),
+        linear_velocity: Vector3::from(m.linear_velocity),
+        angular_velocity: Vector3::from(m.angular_velocity),
+    }
+}
+
+/// Encode a cut result.
+pub fn milling_force(header: Header, r: &CutResult) -> MillingForce {
+    MillingForce {
+        header,
+        force: r.force.into(),
+        moment: r.moment.into(),
+        in_cut: r.in_cut as u32,
+        _reserved: 0,
+        max_chip_thickness: r.max_chip_thickness,
+        removed_volume: r.removed_volume,
+    }
+}
+
+/// The cutter side of the lock-step protocol around an engine.
+pub struct CutterLoop {
+    /// The engine being driven.
+    pub engine: Box<dyn CutterEngine>,
+}
+
+impl StepLoop for CutterLoop {
+    type Error = NodeError;
+
+    fn run<T: Transport>(
+        &mut self,
+        ep: &mut Endpoint<T>,
+        start: &Control,
+    ) -> Result<u64, NodeError> {
+        if start.reset != 0 {
+            self.engine.reset(start.dt);
+        }
+        for n in 0..start.steps {
+            let tcp = ep.recv_tcp(n)?;
+            let r = self
+                .engine
+                .step(&tool_state(&tcp))
+                .map_err(|source| NodeError::Engine { step: n, source })?;
+            ep.send(&Message::Force(milling_force(
+                ep.header(n, tcp.header.time),
+                &r,
+            )))?;
+        }
+        Ok(start.steps)
+    }
+}
+
+/// Standalone mode: the forces for a sequence of tool states (from a pose CSV).
+pub fn run_standalone(
+    engine: &mut dyn CutterEngine,
+    poses: &[TcpState],
+    dt: f64,
+) -> Result<Vec<MillingForce>, NodeError> {
+    engine.reset(dt);
+    poses
+        .iter()
+        .map(|p| {
+            let step = p.header.step;
+            let r = engine
+                .step(&tool_state(p))
+                .map_err(|source| NodeError::Engine { step, source })?;
+            Ok(milling_force(
+                Header::new(Role::Cutter, 0, step, p.header.time),
+                &r,
+            ))
+        })
+        .collect()
+}

@@ -1,0 +1,210 @@
+//! Pins the tri-dexel engine on a straight half-immersion pass of the paper's case through a box (rigid tool):
+//! (a) dexel chip thickness vs f_z·sin φ (RMS ≤ 5 % of f_z over the engaged arc), (b) mean forces over a
+//! revolution vs the Altintas closed form (≤ 2 %), (c) chip per tooth ∝ preceding pitch (190/180, 170/180,
+//! within 5 %), (d) removed volume = ae·ap·length (≤ 1 %), (e) zero force before contact and after exit,
+//! force growing through entry — for up- and down-milling.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::*;
+use cutter_proc::{
+    paper_case, AnalyticEngine, CutterEngine, DexelEngine, DexelParameters, StockBox,
+};
+use nalgebra::Vector3;
+
+const AP: f64 = 2e-3;
+const FZ: f64 = 1e-4;
+const LX: f64 = 0.016;
+
+struct Pass {
+    rms_chip: f64,
+    hmax: [f64; 2],
+    mean_force: Vector3<f64>,
+    closed_form: Vector3<f64>,
+    removed_sum: f64,
+    removed_grid: f64,
+    rev_means: Vec<f64>,
+    forces_outside: f64,
+    deep: u64,
+}
+
+fn pass(up: bool, spacing: f64) -> Pass {
+    let case = paper_case();
+    let (ylo, yhi) = if up { (0.0, 0.008) } else { (-0.008, 0.0) };
+    let stock = StockBox::new([0.0, ylo, -0.004], [LX, yhi, 0.0]).unwrap();
+    let dp = DexelParameters {
+        spacing,
+        ..Default::default()
+    };
+    let mut dex = DexelEngine::new(
+        case.tool.clone(),
+        case.coefficients,
+        case.parameters,
+        stock,
+        dp,
+    )
+    .unwrap();
+    let mut ana =
+        AnalyticEngine::new(case.tool.clone(), case.coefficients, case.parameters, stock).unwrap();
+    let dt = 1e-4;
+    dex.reset(dt);
+    ana.reset(dt);
+    let v0 = dex.workpiece().volume(2);
+    let omega = case.parameters.spindle_speed;
+    let period = 2.0 * PI / omega;
+    let vf = 2.0 * FZ / period;
+    let v = Vector3::new(vf, 0.0, 0.0);
+    let x0 = -0.0052;
+    let n_steps = ((LX + 0.0055 - x0) / (vf * dt)) as usize;
+    let ns = dex.model().n_slices();
+    // steady-state window: 3 revolutions (= 160 steps of 1e-4 s, i.e. 160 distinct spindle phases 2.25° apart)
+    // starting with the centre at x = 8 mm
+    let t_win = (0.008 - x0) / vf;
+    let win = 3.0 * period;
+    let (mut se, mut ne) = (0.0, 0usize);
+    let mut hmax = [0.0f64; 2];
+    let mut mean = Vector3::zeros();
+    let mut mean_ana = Vector3::zeros();
+    let mut n_win = 0usize;
+    let mut removed_sum = 0.0;
+    let mut rev_means = Vec::new();
+    let (mut acc, mut nacc) = (0.0, 0usize);
+    let mut forces_outside = 0.0f64;
+    let t_rev0 = (-0.005 - x0) / vf; // first contact
+    for n in 0..n_steps {
+        let t = n as f64 * dt;
+        let tip = Vector3::new(x0 + vf * t, 0.0, -AP);
+        let st = state(t, tip, down(), v);
+        let rd = dex.step(&st).unwrap();
+        let ra = ana.step(&st).unwrap();
+        removed_sum += rd.removed_volume;
+        if tip.x < -0.005 - 1e-9 || tip.x > LX + 0.005 + 1e-9 {
+            forces_outside = forces_outside.max(rd.force.norm());
+            assert!(!rd.in_cut, "in cut at x = {}", tip.x);
+        }
+        // entry: mean |F| over windows of 160 steps (3 revolutions, phases 2.25° apart) from first contact
+        if t >= t_rev0 && tip.x < 0.002 {
+            acc += rd.force.norm();
+            nacc += 1;
+            if nacc == 160 {
+                rev_means.push(acc / nacc as f64);
+                acc = 0.0;
+                nacc = 0;
+            }
+        }
+        if t >= t_win && t < t_win + win - 1e-9 {
+            mean += rd.force;
+            n_win += 1;
+            for (j, hm) in hmax.iter_mut().enumerate() {
+                for k in 0..ns {
+                    let ha = ana.chip_thickness()[j * ns + k];
+                    let hd = dex.chip_thickness()[j * ns + k];
+                    if ha > 0.0 {
+                        se += (hd - ha).powi(2);
+                        ne += 1;
+                    }
+                    *hm = hm.max(hd);
+                }
+            }
+            mean_ana += ra.force;
+        }
+    }
+    mean /= n_win as f64;
+    mean_ana /= n_win as f64;
+    println!(
+        "{n_win} steps in the window; analytic engine mean over the same steps {:?}",
+        mean_ana.as_slice()
+    );
+    let (phi_st, phi_ex) = if up { (0.0, PI / 2.0) } else { (PI / 2.0, PI) };
+    let (cf, _) = closed_form_mean(
+        &case.coefficients,
+        phi_st,
+        phi_ex,
+        AP,
+        2.0 * FZ,
+        2,
+        case.tool.radius(),
+        case.tool.helix_angle,
+    );
+    Pass {
+        rms_chip: (se / ne as f64).sqrt(),
+        hmax,
+        mean_force: mean,
+        closed_form: cf,
+        removed_sum,
+        removed_grid: v0 - dex.workpiece().volume(2),
+        rev_means,
+        forces_outside,
+        deep: dex.deep_material_hits(),
+    }
+}
+
+fn check(p: &Pass, label: &str) {
+    let ideal = 0.005 * AP * LX;
+    println!(
+        "{label}: chip RMS error {:.3} % of f_z; h_max per flute {:.4?} (× f_z); mean F {:?} vs closed form {:?}; \
+         removed Σ {:.4e} / grid {:.4e} vs ae·ap·L {ideal:.4e}; deep hits {}",
+        100.0 * p.rms_chip / FZ,
+        [p.hmax[0] / FZ, p.hmax[1] / FZ],
+        p.mean_force.as_slice(),
+        p.closed_form.as_slice(),
+        p.removed_sum,
+        p.removed_grid,
+        p.deep
+    );
+    println!(
+        "{label}: mean |F| per 3 revolutions through entry {:.1?}",
+        p.rev_means
+    );
+    assert!(p.rms_chip <= 0.05 * FZ, "(a) chip RMS {}", p.rms_chip / FZ);
+    // (b): each component within 2 % of the resultant |F̄| (Fx of down-milling is a small difference of large
+    // terms), and the resultant itself within 2 %
+    let fref = p.closed_form.norm();
+    for i in 0..3 {
+        let err = (p.mean_force[i] - p.closed_form[i]).abs() / fref;
+        println!(
+            "{label}: (b) component {i}: error {:.3} % of |F̄|",
+            100.0 * err
+        );
+        assert!(err <= 0.02, "(b) component {i}");
+    }
+    assert!((p.mean_force.norm() / fref - 1.0).abs() <= 0.02);
+    assert!(
+        (p.hmax[0] / FZ / (170.0 / 180.0) - 1.0).abs() < 0.05,
+        "(c) flute 0"
+    );
+    assert!(
+        (p.hmax[1] / FZ / (190.0 / 180.0) - 1.0).abs() < 0.05,
+        "(c) flute 1"
+    );
+    assert!((p.removed_sum / ideal - 1.0).abs() < 0.01, "(d) Σ removed");
+    assert!(
+        (p.removed_grid / ideal - 1.0).abs() < 0.01,
+        "(d) grid volume"
+    );
+    assert_eq!(p.forces_outside, 0.0, "(e) force outside");
+    let last = *p.rev_means.last().unwrap();
+    assert!(p.rev_means[0] < 0.3 * last, "(e) growth");
+    for w in p.rev_means.windows(2) {
+        assert!(
+            w[1] > w[0] * (1.0 - 1e-3),
+            "(e) force not growing through entry: {:?}",
+            p.rev_means
+        );
+    }
+    assert_eq!(p.deep, 0);
+}
+
+#[test]
+fn up_milling_pass_matches_analytic_and_closed_form() {
+    let p = pass(true, DexelParameters::default().spacing);
+    check(&p, "up");
+}
+
+#[test]
+fn down_milling_pass_matches_analytic_and_closed_form() {
+    let p = pass(false, DexelParameters::default().spacing);
+    check(&p, "down");
+}

@@ -1,0 +1,61 @@
+//! Command line of optimiser-proc.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+/// Optimiser process of the virtual-machining co-simulation: plans the commanded trajectory of a job, streams
+/// setpoints to the robot, records the TCP error and milling forces every step, and writes the results.
+#[derive(Debug, Parser)]
+#[command(name = "optimiser-proc", version, after_help = ipc_types::process::EXIT_CODES_HELP)]
+pub struct Cli {
+    /// Log level (error, warn, info, debug, trace); RUST_LOG overrides.
+    #[arg(long, global = true, default_value = "warn")]
+    pub log_level: String,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Drive a co-simulation (robot-proc and cutter-proc started with the same prefix and job).
+    Run {
+        /// Job file (TOML) shared by the process set.
+        #[arg(long)]
+        job: PathBuf,
+        /// Service prefix of the process set.
+        #[arg(long)]
+        prefix: String,
+        /// Results folder (created).
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Deadline for a peer's message during a run (s).
+        #[arg(long, default_value_t = 5.0)]
+        deadline_s: f64,
+        /// Deadline for the peers to answer the handshake (s).
+        #[arg(long, default_value_t = 30.0)]
+        startup_s: f64,
+        /// Busy-poll time before blocking on the wake event (µs).
+        #[arg(long, default_value_t = 20)]
+        spin_us: u64,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a job (schema, ranges, reachability) without running anything.
+    Check {
+        /// Job file (TOML).
+        #[arg(long)]
+        job: PathBuf,
+    },
+    /// Write the job's setpoints as CSV (input of `robot-proc standalone`).
+    Setpoints {
+        /// Job file (TOML).
+        #[arg(long)]
+        job: PathBuf,
+        /// Output CSV.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}

@@ -1,0 +1,743 @@
+//! Machining PATH of the paper's section 2.2: the tool path "discretised in elementary sections, modelled with
+//! Hermite splines and connected by nodes" H_i (homogeneous transforms, here `Isometry3`), parameterised by the
+//! curvilinear abscissa s (m). References: cubic Hermite interpolation (de Boor, *A Practical Guide to
+//! Splines*, ch. IV); circle-optimal Hermite tangents 4 r tan(θ/4) (Dokken et al. 1990, the cubic Bézier circle
+//! approximation); Gauss–Legendre arc length and Newton inversion s → u (Wang, Kearney, Atkinson 2002,
+//! "Arc-length parameterized spline curves for real-time simulation"); orientation by slerp on SO(3) (Shoemake
+//! 1985).
+//!
+//! Construction. Each feed block of length L is cut into ⌈L / node_spacing⌉ equal sections (equal angle for
+//! arcs); every block end is a node. Node i carries a position p_i, a UNIT tangent t_i taken from the exact
+//! geometry (the line direction, the arc tangent) and an orientation q_i. Section j between nodes j and j+1 is
+//! the cubic Hermite curve with end derivatives M = a_j t (a_j = chord length for lines, so straight lines stay
+//! EXACTLY straight and uniformly parameterised; a_j = 4 r tan(θ_j/4) for an arc section of angle θ_j, the
+//! circle-optimal value, radial error ≈ 1e-10·r for 1 mm sections on r ≥ 10 mm). At a junction of two blocks the
+//! node tangent is the normalised bisector of the incoming and outgoing tangents: tangent-continuous programs
+//! are reproduced, a sharp corner is rounded INSIDE the two adjacent sections (the corner node itself stays on
+//! the path) so that the path is C1 everywhere; a near reversal (angle > ≈172°) is rejected.
+//!
+//! Abscissa. s is the arc length of the NOMINAL path, computed per section by composite Gauss–Legendre
+//! quadrature (4 sub-intervals × 5 points) of |dP/du|, and inverted by safeguarded Newton iterations
+//! (|error| < 1e-12 m). Because dP/du at the section ends equals a_j t_i with |t_i| = 1, dp/ds = t_i on both
+//! sides of a node: the nominal path is C1 in s (unit tangent continuous).
+//!
+//! Compensation (node editing). The nominal nodes are kept. Editing sets node DISPLACEMENTS δ_i (compensated
+//! position x_i = p_i + δ_i); the edited section j is the Hermite curve through x_j, x_{j+1} with end
+//! derivatives a_j (t_i + d_i), where d_i ≈ dδ/ds at node i is the three-point non-uniform finite difference of
+//! the displacements (one-sided at the path ends). The edited path is evaluated at the SAME (section, u) as the
+//! nominal one, i.e. as a function of the NOMINAL abscissa s: the speed profile, its overlays and the error
+//! reference (`nominal_position(s)`) keep their meaning when nodes move; dx/ds = t_i + d_i on both sides of a
+//! node, so the edited path is C1 in s too. The edited path's own arc length is [`Path::edited_length`].
+//! With δ = 0 the edited geometry is bit-identical to the nominal one.
+//!
+//! Rapids (G0) are not part of a machining path: [`Path::from_program`] accepts rapids before the first and
+//! after the last feed block (approach/retract, dropped) and rejects a rapid between feed blocks (a second
+//! pass): split such a program with [`Program::passes`] and build one path per pass with [`Path::from_blocks`].
+
+use nalgebra::{Isometry3, Matrix4, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, TrajectoryError};
+use crate::gcode::{MotionBlock, MotionKind, Program};
+use crate::hermite::{Hermite, SUB};
+
+/// Parameters of the path construction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PathParameters {
+    /// Maximal length of an elementary section between two nodes (m). Default 1e-3 m (1 mm: 150 nodes on the
+    /// paper's 0.15 m pass, 27 ms of motion per section at 37.5 mm/s).
+    pub node_spacing: f64,
+    /// Fixed tool orientation `world_from_tcp` rotation. Default: vertical tool, TCP z pointing down (rotation
+    /// of π about world x: x_tcp = x_world, y_tcp = −y_world, z_tcp = −z_world).
+    pub tool_orientation: UnitQuaternion<f64>,
+    /// Placement of the program frame in the world (robot base) frame. Default identity.
+    pub world_from_program: Isometry3<f64>,
+}
+
+impl Default for PathParameters {
+    fn default() -> Self {
+        Self {
+            node_spacing: 1e-3,
+            tool_orientation: vertical_tool(),
+            world_from_program: Isometry3::identity(),
+        }
+    }
+}
+
+/// The vertical-tool orientation (TCP z axis = −world z, TCP x axis = world x).
+pub fn vertical_tool() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+}
+
+/// Where a source block lies on the path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BlockSpan {
+    /// Source line of the block (1-based; for a polyline, the index of its end point).
+    pub line: usize,
+    /// Abscissa of the block start (m).
+    pub s_start: f64,
+    /// Abscissa of the block end (m).
+    pub s_end: f64,
+    /// Programmed feed (m/s), if any.
+    pub feed: Option<f64>,
+}
+
+/// Differential geometry of the path at one abscissa (world frame, derivatives w.r.t. the nominal s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathPoint {
+    /// Abscissa (m), clamped to [0, length].
+    pub s: f64,
+    /// Section index.
+    pub section: usize,
+    /// Hermite parameter in the section, in [0, 1].
+    pub u: f64,
+    /// TCP position (m).
+    pub position: Vector3<f64>,
+    /// dp/ds (unit vector on the nominal path).
+    pub tangent: Vector3<f64>,
+    /// d²p/ds² (curvature vector on the nominal path, 1/m).
+    pub curvature: Vector3<f64>,
+    /// TCP orientation (`world_from_tcp` rotation).
+    pub rotation: UnitQuaternion<f64>,
+    /// Angular rate dθ/ds, world frame (rad/m): angular velocity = this · ṡ.
+    pub angular_rate: Vector3<f64>,
+    /// Its derivative d²θ/ds² (rad/m²) on the section: angular acceleration = this · ṡ² + `angular_rate` · s̈.
+    pub angular_rate_derivative: Vector3<f64>,
+}
+
+impl PathPoint {
+    /// Pose `world_from_tcp`.
+    pub fn pose(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(Translation3::from(self.position), self.rotation)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Section {
+    s0: f64,
+    scale: f64,
+    nominal: Hermite,
+    edited: Hermite,
+    table: [f64; SUB + 1],
+    /// Body-frame rotation vector log(q_j⁻¹ q_{j+1}) (rad).
+    rot_log: Vector3<f64>,
+}
+
+/// A machining path: nominal nodes, editable (compensated) nodes, Hermite sections, arc-length tables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    params: PathParameters,
+    nominal_positions: Vec<Vector3<f64>>,
+    tangents: Vec<Vector3<f64>>,
+    displacements: Vec<Vector3<f64>>,
+    displacement_slopes: Vec<Vector3<f64>>,
+    nominal_orientations: Vec<UnitQuaternion<f64>>,
+    orientations: Vec<UnitQuaternion<f64>>,
+    node_s: Vec<f64>,
+    sections: Vec<Section>,
+    spans: Vec<BlockSpan>,
+    length: f64,
+}
+
+fn invalid(name: &'static str, message: String) -> TrajectoryError {
+    TrajectoryError::InvalidParameter { name, message }
+}
+
+impl Path {
+    /// Builds the machining path of a parsed program: the feed blocks, with leading/trailing rapids dropped.
+    /// A rapid between feed blocks is an error (use [`Program::passes`]).
+    pub fn from_program(program: &Program, params: &PathParameters) -> Result<Self> {
+        let first = program.blocks.iter().position(MotionBlock::is_feed);
+        let last = program.blocks.iter().rposition(MotionBlock::is_feed);
+        let (Some(first), Some(last)) = (first, last) else {
+            return Err(TrajectoryError::InvalidPath {
+                message: format!("{}: no feed move (G1/G2/G3) in the program", program.file),
+            });
+        };
+        let run = &program.blocks[first..=last];
+        if let Some(r) = run.iter().find(|b| !b.is_feed()) {
+            return Err(TrajectoryError::InvalidPath {
+                message: format!(
+                    "{}:{}: rapid G0 between feed moves; one path is one machining pass, split the program \
+                     with Program::passes()",
+                    program.file, r.line
+                ),
+            });
+        }
+        Self::from_blocks(run, params)
+    }
+
+    /// Builds a path from a polyline of points given in the PROGRAM frame (m), e.g. from a job file.
+    /// Consecutive points must differ.
+    pub fn from_polyline(points: &[Vector3<f64>], params: &PathParameters) -> Result<Self> {
+        if points.len() < 2 {
+            return Err(TrajectoryError::InvalidPath {
+                message: format!("a polyline needs at least 2 points, got {}", points.len()),
+            });
+        }
+        let mut blocks = Vec::with_capacity(points.len() - 1);
+        for (k, w) in points.windows(2).enumerate() {
+            if !(w[0].iter().chain(w[1].iter()).all(|c| c.is_finite()))
+                || (w[1] - w[0]).norm() < 1e-12
+            {
+                return Err(TrajectoryError::InvalidPath {
+                    message: format!(
+                        "polyline points {k} and {} coincide or are not finite",
+                        k + 1
+                    ),
+                });
+            }
+            blocks.push(MotionBlock {
+                line: k + 1,
+                kind: MotionKind::Linear,
+                start: w[0],
+                end: w[1],
+                feed: None,
+                spindle_speed: None,
+            });
+        }
+        Self::from_blocks(&blocks, params)
+    }
+
+    /// A straight line from `start` to `end` (program frame, m): the paper's case.
+    pub fn straight_line(
+        start: Vector3<f64>,
+        end: Vector3<f64>,
+        params: &PathParameters,
+    ) -> Result<Self> {
+        Self::from_polyline(&[start, end], params)
+    }
+
+    /// Builds a path from a chain of feed blocks (each starting where the previous one ends).
+    pub fn from_blocks(blocks: &[MotionBlock], params: &PathParameters) -> Result<Self> {
+        if !(params.node_spacing.is_finite() && params.node_spacing > 0.0) {
+            return Err(invalid(
+                "node_spacing",
+                format!("must be finite and > 0 m, got {}", params.node_spacing),
+            ));
+        }
+        if blocks.is_empty() {
+            return Err(TrajectoryError::InvalidPath {
+                message: "no feed block".into(),
+            });
+        }
+        let iso = params.world_from_program;
+        let rot = iso.rotation;
+        let mut positions: Vec<Vector3<f64>> = Vec::new();
+        let mut tangents: Vec<Vector3<f64>> = Vec::new();
+        let mut scales: Vec<f64> = Vec::new();
+        let mut block_first_node: Vec<usize> = Vec::new();
+        for (k, b) in blocks.iter().enumerate() {
+            if !b.is_feed() {
+                return Err(TrajectoryError::InvalidPath {
+                    message: format!("line {}: rapid G0 inside a machining path", b.line),
+                });
+            }
+            let len = b.length();
+            if !(len.is_finite() && len > 1e-12) {
+                return Err(TrajectoryError::InvalidPath {
+                    message: format!("line {}: degenerate block of length {len} m", b.line),
+                });
+            }
+            if k > 0 && (b.start - blocks[k - 1].end).norm() > 1e-9 {
+                return Err(TrajectoryError::InvalidPath {
+                    message: format!(
+                        "line {}: block does not start where the previous one ends",
+                        b.line
+                    ),
+                });
+            }
+            let n = (len / params.node_spacing).ceil().max(1.0);
+            if n > 1e7 {
+                return Err(invalid(
+                    "node_spacing",
+                    format!(
+                        "{} m gives {n} sections on a {len} m block",
+                        params.node_spacing
+                    ),
+                ));
+            }
+            let n = n as usize;
+            let first_w = if k == 0 { 0 } else { 1 };
+            block_first_node.push(positions.len() - usize::from(k > 0));
+            let t_in = b.derivative_at(0.0).normalize();
+            if k > 0 {
+                // Junction node: bisector of incoming and outgoing tangents.
+                let last = tangents.len() - 1;
+                let t_prev = tangents[last];
+                let t_in_world = rot * t_in;
+                if t_prev.dot(&t_in_world) < -0.99 {
+                    return Err(TrajectoryError::InvalidPath {
+                        message: format!(
+                            "line {}: the path reverses its direction at the block start",
+                            b.line
+                        ),
+                    });
+                }
+                tangents[last] = (t_prev + t_in_world).normalize();
+            }
+            for i in first_w..=n {
+                let w = i as f64 / n as f64;
+                positions.push((iso * nalgebra::Point3::from(b.point_at(w))).coords);
+                tangents.push(rot * b.derivative_at(w).normalize());
+            }
+            for i in 0..n {
+                let w0 = i as f64 / n as f64;
+                let w1 = (i + 1) as f64 / n as f64;
+                let a = match b.kind {
+                    MotionKind::Arc { sweep, .. } => {
+                        let theta = (sweep / n as f64).abs();
+                        let mean = 0.5 * (b.derivative_at(w0).norm() + b.derivative_at(w1).norm())
+                            / n as f64;
+                        mean * 4.0 * (theta / 4.0).tan() / theta
+                    }
+                    _ => (b.point_at(w1) - b.point_at(w0)).norm(),
+                };
+                scales.push(a);
+            }
+        }
+        let count = positions.len();
+        let orientation = params.tool_orientation;
+        let mut path = Path {
+            params: *params,
+            nominal_positions: positions,
+            tangents,
+            displacements: vec![Vector3::zeros(); count],
+            displacement_slopes: vec![Vector3::zeros(); count],
+            nominal_orientations: vec![orientation; count],
+            orientations: vec![orientation; count],
+            node_s: vec![0.0; count],
+            sections: Vec::with_capacity(count - 1),
+            spans: Vec::with_capacity(blocks.len()),
+            length: 0.0,
+        };
+        let mut s = 0.0;
+        for (j, a) in scales.iter().enumerate() {
+            let nominal = Hermite {
+                p0: path.nominal_positions[j],
+                p1: path.nominal_positions[j + 1],
+                m0: path.tangents[j] * *a,
+                m1: path.tangents[j + 1] * *a,
+            };
+            let table = nominal.table();
+            path.node_s[j] = s;
+            path.sections.push(Section {
+                s0: s,
+                scale: *a,
+                nominal,
+                edited: nominal,
+                table,
+                rot_log: Vector3::zeros(),
+            });
+            s += table[SUB];
+        }
+        path.node_s[count - 1] = s;
+        path.length = s;
+        for (k, b) in blocks.iter().enumerate() {
+            let n0 = block_first_node[k];
+            let n1 = block_first_node.get(k + 1).copied().unwrap_or(count - 1);
+            path.spans.push(BlockSpan {
+                line: b.line,
+                s_start: path.node_s[n0],
+                s_end: path.node_s[n1],
+                feed: b.feed,
+            });
+        }
+        Ok(path)
+    }
+
+    /// Construction parameters.
+    pub fn parameters(&self) -> &PathParameters {
+        &self.params
+    }
+
+    /// Length of the nominal path (m): the range of the abscissa s.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Number of nodes H_i.
+    pub fn node_count(&self) -> usize {
+        self.nominal_positions.len()
+    }
+
+    /// Number of elementary sections (node_count − 1).
+    pub fn section_count(&self) -> usize {
+        self.sections.len()
+    }
+
+    /// Abscissa s_i of every node (m), increasing, s_0 = 0, last = length.
+    pub fn node_abscissae(&self) -> &[f64] {
+        &self.node_s
+    }
+
+    /// Source blocks and their abscissa ranges.
+    pub fn block_spans(&self) -> &[BlockSpan] {
+        &self.spans
+    }
+
+    /// Dominant programmed feed (m/s): the F value that covers the largest part of the path length (ties: the
+    /// first one met); `None` for a polyline. The per-block feeds are in [`Path::block_spans`];
+    /// [`crate::Trajectory::from_program`] applies them with [`crate::SpeedProfile::from_feed_spans`].
+    pub fn programmed_feed(&self) -> Option<f64> {
+        let mut best: Option<(f64, f64)> = None;
+        let mut seen: Vec<f64> = Vec::new();
+        for f in self.spans.iter().filter_map(|b| b.feed) {
+            if seen.contains(&f) {
+                continue;
+            }
+            seen.push(f);
+            let covered: f64 = self
+                .spans
+                .iter()
+                .filter(|b| b.feed == Some(f))
+                .map(|b| b.s_end - b.s_start)
+                .sum();
+            if best.is_none_or(|(_, c)| covered > c) {
+                best = Some((f, covered));
+            }
+        }
+        best.map(|(f, _)| f)
+    }
+
+    /// Current (possibly compensated) node poses H_i = `world_from_tcp` at the nodes.
+    pub fn nodes(&self) -> Vec<Isometry3<f64>> {
+        (0..self.node_count())
+            .map(|i| self.node_pose_unchecked(i))
+            .collect()
+    }
+
+    /// Nominal node poses.
+    pub fn nominal_nodes(&self) -> Vec<Isometry3<f64>> {
+        (0..self.node_count())
+            .map(|i| {
+                Isometry3::from_parts(
+                    Translation3::from(self.nominal_positions[i]),
+                    self.nominal_orientations[i],
+                )
+            })
+            .collect()
+    }
+
+    fn node_pose_unchecked(&self, i: usize) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::from(self.nominal_positions[i] + self.displacements[i]),
+            self.orientations[i],
+        )
+    }
+
+    fn check_index(&self, i: usize) -> Result<()> {
+        if i < self.node_count() {
+            Ok(())
+        } else {
+            Err(TrajectoryError::NodeIndex {
+                index: i,
+                count: self.node_count(),
+            })
+        }
+    }
+
+    /// Current node pose H_i as a 4×4 homogeneous matrix.
+    pub fn node_matrix(&self, i: usize) -> Result<Matrix4<f64>> {
+        self.check_index(i)?;
+        Ok(self.node_pose_unchecked(i).to_homogeneous())
+    }
+
+    /// Current (compensated) position of node i (m, world).
+    pub fn node_position(&self, i: usize) -> Result<Vector3<f64>> {
+        self.check_index(i)?;
+        Ok(self.nominal_positions[i] + self.displacements[i])
+    }
+
+    /// Nominal position of node i (m, world).
+    pub fn nominal_node_position(&self, i: usize) -> Result<Vector3<f64>> {
+        self.check_index(i)?;
+        Ok(self.nominal_positions[i])
+    }
+
+    /// Node displacements δ_i = compensated − nominal (m, world).
+    pub fn node_displacements(&self) -> &[Vector3<f64>] {
+        &self.displacements
+    }
+
+    /// Moves node i to `position` (m, world). The nominal path and the abscissa s are unchanged.
+    pub fn set_node_position(&mut self, i: usize, position: Vector3<f64>) -> Result<()> {
+        self.check_index(i)?;
+        if !position.iter().all(|c| c.is_finite()) {
+            return Err(invalid(
+                "position",
+                format!("node {i}: not finite: {position:?}"),
+            ));
+        }
+        self.displacements[i] = position - self.nominal_positions[i];
+        let lo = i.saturating_sub(1);
+        let hi = (i + 1).min(self.node_count() - 1);
+        for k in lo..=hi {
+            self.displacement_slopes[k] = self.slope(k);
+        }
+        let s_lo = lo.saturating_sub(1);
+        let s_hi = hi.min(self.section_count() - 1);
+        for j in s_lo..=s_hi {
+            self.update_section(j);
+        }
+        Ok(())
+    }
+
+    /// Sets all node displacements δ_i (m, world) at once (compensation: δ_i = −e_i for mirroring).
+    pub fn set_node_displacements(&mut self, displacements: &[Vector3<f64>]) -> Result<()> {
+        if displacements.len() != self.node_count() {
+            return Err(TrajectoryError::NodeCount {
+                expected: self.node_count(),
+                got: displacements.len(),
+            });
+        }
+        if let Some(k) = displacements
+            .iter()
+            .position(|d| !d.iter().all(|c| c.is_finite()))
+        {
+            return Err(invalid("displacements", format!("node {k}: not finite")));
+        }
+        self.displacements.copy_from_slice(displacements);
+        for k in 0..self.node_count() {
+            self.displacement_slopes[k] = self.slope(k);
+        }
+        for j in 0..self.section_count() {
+            self.update_section(j);
+        }
+        Ok(())
+    }
+
+    /// Sets all node positions (m, world) at once.
+    pub fn set_node_positions(&mut self, positions: &[Vector3<f64>]) -> Result<()> {
+        if positions.len() != self.node_count() {
+            return Err(TrajectoryError::NodeCount {
+                expected: self.node_count(),
+                got: positions.len(),
+            });
+        }
+        let d: Vec<Vector3<f64>> = positions
+            .iter()
+            .zip(&self.nominal_positions)
+            .map(|(p, n)| p - n)
+            .collect();
+        self.set_node_displacements(&d)
+    }
+
+    /// Sets the orientation of node i (`world_from_tcp` rotation); orientation is slerped between nodes.
+    pub fn set_node_orientation(&mut self, i: usize, rotation: UnitQuaternion<f64>) -> Result<()> {
+        self.check_index(i)?;
+        self.orientations[i] = rotation;
+        for j in i.saturating_sub(1)..=i.min(self.section_count() - 1) {
+            self.update_section(j);
+        }
+        Ok(())
+    }
+
+    /// Returns the path to its nominal nodes (zero displacement, nominal orientations).
+    pub fn reset_to_nominal(&mut self) {
+        self.displacements.fill(Vector3::zeros());
+        self.displacement_slopes.fill(Vector3::zeros());
+        self.orientations.clone_from(&self.nominal_orientations);
+        for j in 0..self.section_count() {
+            self.update_section(j);
+        }
+    }
+
+    /// A copy at the nominal nodes.
+    pub fn nominal(&self) -> Path {
+        let mut p = self.clone();
+        p.reset_to_nominal();
+        p
+    }
+
+    /// A compensated copy with the given node displacements (m, world); `self` is untouched.
+    pub fn compensated(&self, displacements: &[Vector3<f64>]) -> Result<Path> {
+        let mut p = self.clone();
+        p.set_node_displacements(displacements)?;
+        Ok(p)
+    }
+
+    /// dδ/ds at node k: three-point non-uniform finite difference, one-sided at the ends.
+    fn slope(&self, k: usize) -> Vector3<f64> {
+        let n = self.node_count();
+        let d = &self.displacements;
+        let s = &self.node_s;
+        if n < 2 {
+            return Vector3::zeros();
+        }
+        if k == 0 {
+            return (d[1] - d[0]) / (s[1] - s[0]);
+        }
+        if k == n - 1 {
+            return (d[k] - d[k - 1]) / (s[k] - s[k - 1]);
+        }
+        let h1 = s[k] - s[k - 1];
+        let h2 = s[k + 1] - s[k];
+        (d[k + 1] * (h1 * h1) - d[k - 1] * (h2 * h2) + d[k] * (h2 * h2 - h1 * h1))
+            / (h1 * h2 * (h1 + h2))
+    }
+
+    fn update_section(&mut self, j: usize) {
+        let a = self.sections[j].scale;
+        let edited = Hermite {
+            p0: self.nominal_positions[j] + self.displacements[j],
+            p1: self.nominal_positions[j + 1] + self.displacements[j + 1],
+            m0: (self.tangents[j] + self.displacement_slopes[j]) * a,
+            m1: (self.tangents[j + 1] + self.displacement_slopes[j + 1]) * a,
+        };
+        let rel = self.orientations[j].inverse() * self.orientations[j + 1];
+        let sec = &mut self.sections[j];
+        sec.edited = edited;
+        sec.rot_log = rel.scaled_axis();
+    }
+
+    /// Section index and Hermite parameter u of the abscissa s (clamped to [0, length]).
+    pub fn locate(&self, s: f64) -> (usize, f64) {
+        let s = s.clamp(0.0, self.length);
+        let j = self
+            .sections
+            .partition_point(|sec| sec.s0 <= s)
+            .saturating_sub(1)
+            .min(self.sections.len() - 1);
+        let sec = &self.sections[j];
+        let local = (s - sec.s0).clamp(0.0, sec.table[SUB]);
+        let k = (1..SUB).take_while(|&k| sec.table[k] <= local).count();
+        let ua = k as f64 / SUB as f64;
+        let ub = (k + 1) as f64 / SUB as f64;
+        let (la, lb) = (sec.table[k], sec.table[k + 1]);
+        let target = local - la;
+        let (mut lo, mut hi) = (ua, ub);
+        let mut u = if lb > la {
+            ua + (ub - ua) * target / (lb - la)
+        } else {
+            ua
+        };
+        for _ in 0..50 {
+            let f = sec.nominal.length(ua, u) - target;
+            if f.abs() < 1e-13 {
+                break;
+            }
+            if f > 0.0 {
+                hi = u;
+            } else {
+                lo = u;
+            }
+            let df = sec.nominal.speed(u);
+            let mut next = u - f / df;
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            if (next - u).abs() < 1e-16 {
+                u = next;
+                break;
+            }
+            u = next;
+        }
+        (j, u)
+    }
+
+    /// Full differential geometry of the current (compensated) path at nominal abscissa s (clamped).
+    pub fn evaluate(&self, s: f64) -> PathPoint {
+        self.evaluate_with(s, false)
+    }
+
+    /// Full differential geometry of the NOMINAL path at s (clamped).
+    pub fn evaluate_nominal(&self, s: f64) -> PathPoint {
+        self.evaluate_with(s, true)
+    }
+
+    fn evaluate_with(&self, s: f64, nominal: bool) -> PathPoint {
+        let s = s.clamp(0.0, self.length);
+        let (j, u) = self.locate(s);
+        let sec = &self.sections[j];
+        let (_, pu, puu) = sec.nominal.eval(u);
+        let speed = pu.norm();
+        let du = 1.0 / speed;
+        let ddu = -pu.dot(&puu) / speed.powi(4);
+        let (x, xu, xuu) = if nominal {
+            sec.nominal.eval(u)
+        } else {
+            sec.edited.eval(u)
+        };
+        let (q0, w) = if nominal {
+            (
+                self.nominal_orientations[j],
+                (self.nominal_orientations[j].inverse() * self.nominal_orientations[j + 1])
+                    .scaled_axis(),
+            )
+        } else {
+            (self.orientations[j], sec.rot_log)
+        };
+        let rotation = if w.norm() < 1e-15 {
+            q0
+        } else {
+            q0 * UnitQuaternion::from_scaled_axis(w * u)
+        };
+        let w_world = q0 * w;
+        PathPoint {
+            s,
+            section: j,
+            u,
+            position: x,
+            tangent: xu * du,
+            curvature: xuu * (du * du) + xu * ddu,
+            rotation,
+            angular_rate: w_world * du,
+            angular_rate_derivative: w_world * ddu,
+        }
+    }
+
+    /// Current (compensated) TCP position at nominal abscissa s (m, world).
+    pub fn position(&self, s: f64) -> Vector3<f64> {
+        self.evaluate(s).position
+    }
+
+    /// Nominal TCP position at s (m, world): the reference for the machining error.
+    pub fn nominal_position(&self, s: f64) -> Vector3<f64> {
+        self.evaluate_nominal(s).position
+    }
+
+    /// dp/ds of the current path (unit on the nominal path).
+    pub fn tangent(&self, s: f64) -> Vector3<f64> {
+        self.evaluate(s).tangent
+    }
+
+    /// d²p/ds² of the current path (1/m).
+    pub fn curvature(&self, s: f64) -> Vector3<f64> {
+        self.evaluate(s).curvature
+    }
+
+    /// TCP orientation at s.
+    pub fn orientation(&self, s: f64) -> UnitQuaternion<f64> {
+        self.evaluate(s).rotation
+    }
+
+    /// TCP pose `world_from_tcp` at s.
+    pub fn pose(&self, s: f64) -> Isometry3<f64> {
+        self.evaluate(s).pose()
+    }
+
+    /// Arc length of the current (compensated) geometry (m); equals `length()` at the nominal nodes.
+    pub fn edited_length(&self) -> f64 {
+        self.sections
+            .iter()
+            .map(|sec| sec.edited.table()[SUB])
+            .sum()
+    }
+
+    /// Axis-aligned bounding box (min, max) of the current path in the world frame (m), from the nodes and
+    /// 8 samples per section: used to check the path against the stock and the robot reach before a run.
+    pub fn bounding_box(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for sec in &self.sections {
+            for k in 0..=8 {
+                let p = sec.edited.eval(k as f64 / 8.0).0;
+                lo = lo.inf(&p);
+                hi = hi.sup(&p);
+            }
+        }
+        (lo, hi)
+    }
+}

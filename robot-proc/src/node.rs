@@ -1,0 +1,180 @@
+//! Adapter between the robot library and the co-simulation contract: message ↔ nalgebra conversions, model
+//! construction from the job file, and the per-run step loop of paper §2.1's strong explicit coupling:
+//! publish TcpState_n, wait for F_n and Setpoint_{n+1}, integrate t_n → t_{n+1}.
+
+use std::time::Instant;
+
+use ipc_types::job::Job;
+use ipc_types::{Control, CosimError, Endpoint, Message, MillingForce, Setpoint, StepLoop, TcpState, Transport};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+
+use crate::kinematics::Kinematics;
+use crate::rigid::RigidRobot;
+use crate::{RobotError, RobotSimulator, TcpCommand, TcpSample, Wrench};
+
+/// Failure of the robot process.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// The robot model failed (unreachable pose, integration failure…) at a step.
+    #[error("robot model failed at step {step}: {source}")]
+    Model { step: u64, source: RobotError },
+    /// Co-simulation failure (peer, protocol, interrupt).
+    #[error(transparent)]
+    Cosim(#[from] CosimError),
+}
+
+/// Robot models selectable from the CLI / job file.
+pub const MODELS: [&str; 2] = ["flexible", "rigid"];
+
+/// Convert a message position/orientation pair to an isometry (the quaternion is re-normalised).
+pub fn isometry(position: &[f64; 3], orientation: &[f64; 4]) -> Isometry3<f64> {
+    let q = Quaternion::new(orientation[3], orientation[0], orientation[1], orientation[2]);
+    Isometry3::from_parts(Translation3::new(position[0], position[1], position[2]), UnitQuaternion::from_quaternion(q))
+}
+
+/// Decode a setpoint.
+pub fn command(sp: &Setpoint) -> TcpCommand {
+    TcpCommand {
+        pose: isometry(&sp.position, &sp.orientation),
+        linear_velocity: Vector3::from(sp.linear_velocity),
+        angular_velocity: Vector3::from(sp.angular_velocity),
+        linear_acceleration: Vector3::from(sp.linear_acceleration),
+        angular_acceleration: Vector3::from(sp.angular_acceleration),
+    }
+}
+
+/// Decode a milling force.
+pub fn wrench(f: &MillingForce) -> Wrench {
+    Wrench { force: Vector3::from(f.force), moment: Vector3::from(f.moment) }
+}
+
+/// Encode a TCP sample (header filled by the caller).
+pub fn tcp_state(header: ipc_types::Header, s: &TcpSample) -> TcpState {
+    let q = s.pose.rotation.coords;
+    TcpState {
+        header,
+        position: s.pose.translation.vector.into(),
+        orientation: [q[0], q[1], q[2], q[3]],
+        linear_velocity: s.linear_velocity.into(),
+        angular_velocity: s.angular_velocity.into(),
+    }
+}
+
+/// The TX200 placed as the job says.
+pub fn kinematics_from_job(job: &Job) -> Kinematics {
+    let r = &job.robot;
+    let p = ipc_types::job::mm3(r.base_position_mm);
+    let d = r.base_rpy_deg.map(f64::to_radians);
+    let world_from_base = Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_euler_angles(d[0], d[1], d[2]),
+    );
+    let t = ipc_types::job::mm3(r.tool_offset_mm);
+    let flange_from_tcp = Isometry3::translation(t[0], t[1], t[2]);
+    Kinematics::tx200(world_from_base, flange_from_tcp)
+}
+
+/// Reference joint configuration of the job (rad).
+pub fn reference_configuration(job: &Job) -> [f64; 6] {
+    job.robot.reference_configuration_deg.map(f64::to_radians)
+}
+
+/// Build the robot model `name` ("rigid" or "flexible") for a job.
+pub fn model_from_job(job: &Job, name: &str) -> Result<Box<dyn RobotSimulator>, RobotError> {
+    let kin = kinematics_from_job(job);
+    let q_ref = reference_configuration(job);
+    match name {
+        "rigid" => Ok(Box::new(RigidRobot::with_reference(kin, q_ref)?)),
+        "flexible" => flexible_from_job(kin, q_ref),
+        other => Err(RobotError::InvalidParameter {
+            name: "robot model".into(),
+            value: other.into(),
+            reason: format!("allowed: {}", MODELS.join(", ")),
+        }),
+    }
+}
+
+/// The robot side of the lock-step protocol around a model.
+pub struct RobotLoop {
+    /// The model being driven.
+    pub model: Box<dyn RobotSimulator>,
+    /// Newton iterations summed over the last run.
+    pub newton_iterations: u64,
+    /// Wall time spent inside the model over the last run (s), for the summary log.
+    pub model_seconds: f64,
+}
+
+impl RobotLoop {
+    /// Wrap a model.
+    pub fn new(model: Box<dyn RobotSimulator>) -> Self {
+        Self { model, newton_iterations: 0, model_seconds: 0.0 }
+    }
+}
+
+impl StepLoop for RobotLoop {
+    type Error = NodeError;
+
+    fn run<T: Transport>(&mut self, ep: &mut Endpoint<T>, start: &Control) -> Result<u64, NodeError> {
+        let (steps, dt) = (start.steps, start.dt);
+        self.newton_iterations = 0;
+        self.model_seconds = 0.0;
+        if steps == 0 {
+            return Ok(0);
+        }
+        let sp = ep.recv_setpoint(0)?;
+        let t0 = Instant::now();
+        let mut sample =
+            self.model.start(&command(&sp), dt).map_err(|source| NodeError::Model { step: 0, source })?;
+        self.model_seconds += t0.elapsed().as_secs_f64();
+        ep.send(&Message::Tcp(tcp_state(ep.header(0, sp.header.time), &sample)))?;
+        for n in 0..steps - 1 {
+            let f = ep.recv_force(n)?;
+            let sp = ep.recv_setpoint(n + 1)?;
+            let t0 = Instant::now();
+            sample = self
+                .model
+                .step(&command(&sp), &wrench(&f))
+                .map_err(|source| NodeError::Model { step: n + 1, source })?;
+            self.model_seconds += t0.elapsed().as_secs_f64();
+            self.newton_iterations += self.model.stats().newton_iterations as u64;
+            ep.send(&Message::Tcp(tcp_state(ep.header(n + 1, sp.header.time), &sample)))?;
+        }
+        // The last force closes the lock-step of this run.
+        ep.recv_force(steps - 1)?;
+        Ok(steps)
+    }
+}
+
+/// Standalone mode: drive `model` from setpoints with the wrenches of `forces` (matched by step; zero when
+/// absent), return the TCP states.
+pub fn run_standalone(
+    model: &mut dyn RobotSimulator,
+    setpoints: &[Setpoint],
+    forces: &[MillingForce],
+    dt: f64,
+) -> Result<Vec<TcpState>, NodeError> {
+    let mut out = Vec::with_capacity(setpoints.len());
+    let zero = Wrench::default();
+    let force_at = |step: u64| forces.iter().find(|f| f.header.step == step).map(wrench).unwrap_or(zero);
+    for (i, sp) in setpoints.iter().enumerate() {
+        let step = i as u64;
+        let h = ipc_types::Header::new(ipc_types::Role::Robot, 0, step, sp.header.time);
+        let s = if i == 0 {
+            model.start(&command(sp), dt)
+        } else {
+            model.step(&command(sp), &force_at(step - 1))
+        }
+        .map_err(|source| NodeError::Model { step, source })?;
+        out.push(tcp_state(h, &s));
+    }
+    Ok(out)
+}
+
+/// The flexible TX200 placed as the job says.
+fn flexible_from_job(_kin: Kinematics, _q_ref: [f64; 6]) -> Result<Box<dyn RobotSimulator>, RobotError> {
+    Err(RobotError::InvalidParameter {
+        name: "robot model".into(),
+        value: "flexible".into(),
+        reason: "the flexible model is not wired to the job placement yet; use rigid".into(),
+    })
+}

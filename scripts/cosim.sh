@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# Launch one co-simulation process set: robot-proc, cutter-proc and optimiser-proc with a fresh service
+# prefix and one job file.
+#
+# usage: scripts/cosim.sh [--job FILE] [--out DIR] [--robot CMD] [--cutter CMD] [--prefix P]
+#                         [--debug] [--no-build] [--deadline-s S] [-- EXTRA OPTIMISER ARGS]
+#
+#   --job FILE     job file (default: optimiser-proc/jobs/paper-case.toml, the paper's case)
+#   --out DIR      results folder (default: results)
+#   --robot CMD    robot program speaking the protocol (default: "robot-proc run"); the launcher appends
+#                  "--job FILE --prefix P"
+#   --cutter CMD   cutter program, same convention (default: "cutter-proc run")
+#   --prefix P     service prefix (default: a fresh unique one)
+#   --debug        use the debug build instead of release
+#   --no-build     do not run cargo build
+#
+# Exit code: the first failure's exit code (0 when all three succeed; 130 on Ctrl-C). Whatever happens, no
+# shared memory of the prefix is left behind.
+set -u
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+job="$root/optimiser-proc/jobs/paper-case.toml"
+out="results"
+robot_cmd=""
+cutter_cmd=""
+prefix=""
+profile=release
+build=1
+deadline=5
+extra=()
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --job) job="$2"; shift 2 ;;
+        --out) out="$2"; shift 2 ;;
+        --robot) robot_cmd="$2"; shift 2 ;;
+        --cutter) cutter_cmd="$2"; shift 2 ;;
+        --prefix) prefix="$2"; shift 2 ;;
+        --deadline-s) deadline="$2"; shift 2 ;;
+        --debug) profile=debug; shift ;;
+        --no-build) build=0; shift ;;
+        --) shift; extra=("$@"); break ;;
+        -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        *) echo "cosim.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
+    esac
+done
+if [ ! -f "$job" ]; then echo "cosim.sh: job file $job not found" >&2; exit 2; fi
+
+if [ "$build" = 1 ]; then
+    flag=(); [ "$profile" = release ] && flag=(--release)
+    (cd "$root" && cargo build -q "${flag[@]}" -p robot-proc -p cutter-proc -p optimiser-proc) || {
+        echo "cosim.sh: build failed" >&2; exit 1; }
+fi
+bin="${CARGO_TARGET_DIR:-$root/target}/$profile"
+[ -z "$prefix" ] && prefix="vm$$x$(date +%s%N | tail -c 10)"
+[ -z "$robot_cmd" ] && robot_cmd="$bin/robot-proc run --deadline-s $deadline"
+[ -z "$cutter_cmd" ] && cutter_cmd="$bin/cutter-proc run --deadline-s $deadline"
+read -r -a robot_argv <<< "$robot_cmd"
+read -r -a cutter_argv <<< "$cutter_cmd"
+
+cleanup() {
+    "$bin/robot-proc" cleanup --prefix "$prefix" > /dev/null 2>&1
+    # Anything left now belongs to processes of this set that are all gone.
+    rm -rf /dev/shm/iox2_vm_"${prefix}"_* 2> /dev/null
+    find /tmp/iceoryx2 -name "iox2_vm_${prefix}_*" -exec rm -rf {} + 2> /dev/null
+}
+
+declare -A name_of
+pids=()
+start() { # name argv...
+    local name="$1"; shift
+    "$@" &
+    local pid=$!
+    pids+=("$pid")
+    name_of[$pid]="$name"
+}
+
+interrupted=0
+on_signal() {
+    interrupted=1
+    for p in "${pids[@]}"; do kill -INT "$p" 2> /dev/null; done
+}
+trap on_signal INT TERM
+
+start robot "${robot_argv[@]}" --job "$job" --prefix "$prefix"
+start cutter "${cutter_argv[@]}" --job "$job" --prefix "$prefix"
+start optimiser "$bin/optimiser-proc" run --job "$job" --prefix "$prefix" --out "$out" --deadline-s "$deadline" "${extra[@]}"
+
+first_fail=0
+declare -A live
+for p in "${pids[@]}"; do live[$p]=1; done
+while [ "${#live[@]}" -gt 0 ]; do
+    finished=""
+    wait -n -p finished "${!live[@]}"
+    code=$?
+    if [ -z "$finished" ]; then
+        # A trapped signal interrupted wait: keep waiting for the children to exit.
+        continue
+    fi
+    unset "live[$finished]"
+    if [ "$code" -ne 0 ] && [ "$first_fail" -eq 0 ]; then
+        first_fail=$code
+        echo "cosim.sh: ${name_of[$finished]} exited with code $code" >&2
+        # The others are told through the abort channel; stop any that still run after their deadline.
+        ( sleep $((deadline + 5)); for p in "${pids[@]}"; do kill -TERM "$p" 2> /dev/null; done ) &
+        killer=$!
+    fi
+done
+[ -n "${killer:-}" ] && kill "$killer" 2> /dev/null
+cleanup
+if [ "$interrupted" = 1 ] && [ "$first_fail" -eq 0 ]; then first_fail=130; fi
+exit "$first_fail"
