@@ -13,6 +13,7 @@
 #   --prefix P     service prefix (default: a fresh unique one)
 #   --debug        use the debug build instead of release
 #   --no-build     do not run cargo build
+#   (env COSIM_BIN_DIR: folder of the binaries, default target/<profile>)
 #
 # Exit code: the first failure's exit code (0 when all three succeed; 130 on Ctrl-C). Whatever happens, no
 # shared memory of the prefix is left behind.
@@ -49,7 +50,7 @@ if [ "$build" = 1 ]; then
     (cd "$root" && cargo build -q "${flag[@]}" -p robot-proc -p cutter-proc -p optimiser-proc) || {
         echo "cosim.sh: build failed" >&2; exit 1; }
 fi
-bin="${CARGO_TARGET_DIR:-$root/target}/$profile"
+bin="${COSIM_BIN_DIR:-${CARGO_TARGET_DIR:-$root/target}/$profile}"
 [ -z "$prefix" ] && prefix="vm$$x$(date +%s%N | tail -c 10)"
 [ -z "$robot_cmd" ] && robot_cmd="$bin/robot-proc run --deadline-s $deadline"
 [ -z "$cutter_cmd" ] && cutter_cmd="$bin/cutter-proc run --deadline-s $deadline"
@@ -91,7 +92,7 @@ while [ "${#live[@]}" -gt 0 ]; do
     finished=""
     wait -n -p finished "${!live[@]}"
     code=$?
-    if [ -z "$finished" ]; then
+    if [ -z "${finished:-}" ]; then
         # A trapped signal interrupted wait: keep waiting for the children to exit.
         continue
     fi
@@ -99,8 +100,9 @@ while [ "${#live[@]}" -gt 0 ]; do
     if [ "$code" -ne 0 ] && [ "$first_fail" -eq 0 ]; then
         first_fail=$code
         echo "cosim.sh: ${name_of[$finished]} exited with code $code" >&2
-        # The others are told through the abort channel; stop any that still run after their deadline.
-        ( sleep $((deadline + 5)); for p in "${pids[@]}"; do kill -TERM "$p" 2> /dev/null; done ) &
+        # The others are told through the abort channel and exit within milliseconds; one that had not joined
+        # yet (still in its handshake) is stopped after a short grace period.
+        ( sleep 2; for p in "${pids[@]}"; do kill -TERM "$p" 2> /dev/null; done ) &
         killer=$!
     fi
 done

@@ -15,7 +15,8 @@ pub struct CsvError {
 }
 
 /// Column names of a setpoint file.
-pub const SETPOINT_COLUMNS: &str = "step,t,s,feed,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,ax,ay,az,alx,aly,alz";
+pub const SETPOINT_COLUMNS: &str =
+    "step,t,s,feed,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,ax,ay,az,alx,aly,alz";
 /// Column names of a TCP-state (pose) file.
 pub const TCP_COLUMNS: &str = "step,t,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz";
 /// Column names of a milling-force file.
@@ -65,11 +66,20 @@ pub fn force_row(m: &MillingForce) -> String {
 
 /// Read the numeric rows of a CSV file whose header line is `columns`.
 fn rows(file: &str, text: &str, columns: &str) -> Result<Vec<(usize, u64, Vec<f64>)>, CsvError> {
-    let err = |line: usize, message: String| CsvError { file: file.to_string(), line, message };
+    let err = |line: usize, message: String| CsvError {
+        file: file.to_string(),
+        line,
+        message,
+    };
     let mut lines = text.lines().enumerate();
-    let Some((_, head)) = lines.next() else { return Err(err(1, "empty file".into())) };
+    let Some((_, head)) = lines.next() else {
+        return Err(err(1, "empty file".into()));
+    };
     if head.trim() != columns {
-        return Err(err(1, format!("expected header {columns:?}, found {:?}", head.trim())));
+        return Err(err(
+            1,
+            format!("expected header {columns:?}, found {:?}", head.trim()),
+        ));
     }
     let n = columns.split(',').count();
     let mut out = Vec::new();
@@ -81,7 +91,9 @@ fn rows(file: &str, text: &str, columns: &str) -> Result<Vec<(usize, u64, Vec<f6
         if fields.len() != n {
             return Err(err(i + 1, format!("{} fields, expected {n}", fields.len())));
         }
-        let step: u64 = fields[0].parse().map_err(|_| err(i + 1, format!("step {:?} is not an integer", fields[0])))?;
+        let step: u64 = fields[0]
+            .parse()
+            .map_err(|_| err(i + 1, format!("step {:?} is not an integer", fields[0])))?;
         let mut vals = Vec::with_capacity(n - 1);
         for (k, f) in fields[1..].iter().enumerate() {
             let v: f64 = f.parse().map_err(|_| {
@@ -175,7 +187,9 @@ mod tests {
 
     #[test]
     fn bad_number_names_line_and_column() {
-        let text = format!("{TCP_COLUMNS}\n0,0,1,2,3,0,0,0,1,0,0,0,0,0,0\n1,1e-4,1,zz,3,0,0,0,1,0,0,0,0,0,0\n");
+        let text = format!(
+            "{TCP_COLUMNS}\n0,0,1,2,3,0,0,0,1,0,0,0,0,0,0\n1,1e-4,1,zz,3,0,0,0,1,0,0,0,0,0,0\n"
+        );
         let e = read_tcp("tcp.csv", &text).unwrap_err().to_string();
         assert!(e.starts_with("tcp.csv:3:") && e.contains("column y"), "{e}");
     }

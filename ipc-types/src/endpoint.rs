@@ -544,7 +544,11 @@ pub trait StepLoop {
     /// Error of the process; protocol and peer failures convert into it.
     type Error: From<CosimError>;
     /// Run the steps of one run announced by `start` (a RunStart control); returns the steps processed.
-    fn run<T: Transport>(&mut self, ep: &mut Endpoint<T>, start: &Control) -> Result<u64, Self::Error>;
+    fn run<T: Transport>(
+        &mut self,
+        ep: &mut Endpoint<T>,
+        start: &Control,
+    ) -> Result<u64, Self::Error>;
 }
 
 /// The control loop of a peer process: answer the handshake, run each announced run, acknowledge its end,
@@ -558,7 +562,11 @@ pub fn serve<T: Transport, L: StepLoop>(ep: &mut Endpoint<T>, l: &mut L) -> Resu
         phase = Phase::Idle;
         match c.kind() {
             Some(ControlKind::Hello) => {
-                let st = Status { header: ep.header(0, 0.0), kind: StatusKind::Ready as u32, ..Default::default() };
+                let st = Status {
+                    header: ep.header(0, 0.0),
+                    kind: StatusKind::Ready as u32,
+                    ..Default::default()
+                };
                 ep.send(&Message::Status(st))?;
             }
             Some(ControlKind::RunStart) => {
@@ -577,7 +585,12 @@ pub fn serve<T: Transport, L: StepLoop>(ep: &mut Endpoint<T>, l: &mut L) -> Resu
             Some(ControlKind::Shutdown) => return Ok(()),
             None => {
                 let reason = format!("unknown control kind {}", c.kind);
-                return Err(CosimError::Protocol { peer: Role::Optimiser, step: c.header.step, reason }.into());
+                return Err(CosimError::Protocol {
+                    peer: Role::Optimiser,
+                    step: c.header.step,
+                    reason,
+                }
+                .into());
             }
         }
     }

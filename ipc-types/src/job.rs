@@ -380,7 +380,13 @@ impl Job {
         }
         if let Some(h) = c.sliced_height_mm {
             let fl = self.tool.flute_length_mm;
-            check(src, "cutting.sliced_height_mm", h, |v| v > 0.0 && v <= fl, &format!("0 < height ≤ flute length {fl} mm"))?;
+            check(
+                src,
+                "cutting.sliced_height_mm",
+                h,
+                |v| v > 0.0 && v <= fl,
+                &format!("0 < height ≤ flute length {fl} mm"),
+            )?;
         }
         let s = &self.stock;
         for i in 0..3 {

@@ -1,1 +1,186 @@
-//! Test doubles and helpers for the coupling tests.
+//! Harness of the coupling tests: where the binaries are, running process sets with a watchdog, finding
+//! shared-memory leftovers of a prefix, and running the three components over the in-process transport.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context, Result};
+use ipc_types::job::Job;
+use ipc_types::{inproc, serve, Endpoint, WaitConfig};
+
+/// Workspace root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Path of a workspace binary next to the running test executable (built by `cargo test --workspace`).
+pub fn bin(name: &str) -> Result<PathBuf> {
+    let exe = std::env::current_exe()?;
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .ok_or_else(|| anyhow!("no target dir"))?;
+    let p = dir.join(name);
+    if !p.exists() {
+        bail!(
+            "{} not built: run `cargo test --workspace` (or `cargo build --workspace`) first",
+            p.display()
+        );
+    }
+    Ok(p)
+}
+
+/// A bundled job file.
+pub fn job(rel: &str) -> PathBuf {
+    root().join(rel)
+}
+
+/// A fresh prefix for one test.
+pub fn prefix(tag: &str) -> String {
+    format!("t{tag}{}", ipc_types::names::fresh_prefix())
+}
+
+/// A fresh scratch folder.
+pub fn scratch(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "cosim-test-{tag}-{}",
+        ipc_types::names::fresh_prefix()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+/// Files of the co-simulation `prefix` left in `/dev/shm` or `/tmp/iceoryx2`.
+pub fn leftovers(prefix: &str) -> Vec<String> {
+    let fp = ipc_types::names::file_prefix(prefix);
+    let mut out = Vec::new();
+    for dir in ["/dev/shm", "/tmp/iceoryx2"] {
+        visit(Path::new(dir), &fp, &mut out);
+    }
+    out
+}
+
+fn visit(dir: &Path, fp: &str, out: &mut Vec<String>) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with(fp))
+        {
+            out.push(p.display().to_string());
+        }
+        if p.is_dir() {
+            visit(&p, fp, out);
+        }
+    }
+}
+
+/// Spawn a command with piped output in its own process group.
+pub fn spawn(cmd: &mut Command) -> Result<Child> {
+    use std::os::unix::process::CommandExt;
+    cmd.stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .process_group(0);
+    cmd.spawn().with_context(|| format!("spawning {cmd:?}"))
+}
+
+/// Wait for a child with a watchdog: past `limit` it is killed and the test fails instead of hanging.
+pub fn wait_limit(mut child: Child, limit: Duration) -> Result<(Output, Duration)> {
+    let t0 = Instant::now();
+    loop {
+        if child.try_wait()?.is_some() {
+            return Ok((child.wait_with_output()?, t0.elapsed()));
+        }
+        if t0.elapsed() > limit {
+            let _ = Command::new("kill")
+                .args(["-s", "KILL", "--", &format!("-{}", child.id())])
+                .status();
+            let out = child.wait_with_output()?;
+            bail!(
+                "watchdog: still running after {limit:?}; stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Send a signal (e.g. "INT", "KILL") to a process.
+pub fn signal(pid: u32, sig: &str) -> Result<ExitStatus> {
+    Ok(Command::new("kill")
+        .args([&format!("-{sig}"), &pid.to_string()])
+        .status()?)
+}
+
+/// Exit code of an output (signals → 128 + n is not reported by Rust; None stays None).
+pub fn code(o: &Output) -> Option<i32> {
+    o.status.code()
+}
+
+/// stderr as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Run the launcher on a job and return its output.
+pub fn launch(job: &Path, out: &Path, extra: &[&str], limit: Duration) -> Result<Output> {
+    let mut cmd = Command::new("bash");
+    cmd.arg(root().join("scripts/cosim.sh"))
+        .arg("--job")
+        .arg(job)
+        .arg("--out")
+        .arg(out)
+        .arg("--no-build");
+    cmd.args(extra);
+    cmd.env(
+        "COSIM_BIN_DIR",
+        bin("robot-proc")?
+            .parent()
+            .ok_or_else(|| anyhow!("bin dir"))?,
+    );
+    Ok(wait_limit(spawn(&mut cmd)?, limit)?.0)
+}
+
+/// Run a job with the three components as threads of this process over the in-process transport, writing the
+/// same results as `optimiser-proc run`. Returns the summary.
+pub fn run_inproc(
+    job_path: &Path,
+    out: &Path,
+    robot_model: &str,
+    cutter_engine: &str,
+) -> Result<optimiser_proc::workflow::JobSummary> {
+    let (job, src) = Job::load(job_path)?;
+    let plan = optimiser_proc::workflow::prepare(&job, &src)?;
+    let robot = robot_proc::node::model_from_job(&job, robot_model)?;
+    let engine = cutter_proc::node::engine_from_job(&job, cutter_engine)?;
+    let [o, r, c] = inproc::inproc_set();
+    let wait = WaitConfig::default();
+    let rt = std::thread::spawn(move || {
+        let mut ep = Endpoint::new(r, wait);
+        serve(&mut ep, &mut robot_proc::node::RobotLoop::new(robot))
+            .map_err(|e| anyhow!("robot: {e}"))
+    });
+    let ct = std::thread::spawn(move || {
+        let mut ep = Endpoint::new(c, wait);
+        serve(&mut ep, &mut cutter_proc::node::CutterLoop { engine })
+            .map_err(|e| anyhow!("cutter: {e}"))
+    });
+    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, wait))?;
+    let summary = optimiser_proc::workflow::run_single(
+        &mut cosim,
+        &job_path.display().to_string(),
+        &job,
+        &plan,
+        out,
+        |_| {},
+    )?;
+    cosim.shutdown()?;
+    rt.join().map_err(|_| anyhow!("robot thread panicked"))??;
+    ct.join().map_err(|_| anyhow!("cutter thread panicked"))??;
+    Ok(summary)
+}

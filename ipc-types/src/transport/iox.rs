@@ -389,7 +389,10 @@ impl Transport for IoxTransport {
             Ok(_) => Ok(()),
             // A signal woke us up: the endpoint checks its interrupt flag next.
             Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
-            Err(e) => Err(TransportError::Receive { channel: "wake event", reason: format!("{e:?}") }),
+            Err(e) => Err(TransportError::Receive {
+                channel: "wake event",
+                reason: format!("{e:?}"),
+            }),
         }
     }
 

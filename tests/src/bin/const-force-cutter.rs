@@ -1,0 +1,100 @@
+//! Test double: a cutter process that speaks the protocol and answers every TCP state with a constant
+//! wrench. Used to check that the launcher swaps processes and that a known force reaches the robot.
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Parser;
+use ipc_types::process::{interrupt_flag, print_error};
+use ipc_types::{
+    exit_code, iox::IoxTransport, serve, Control, CosimError, Endpoint, Message, MillingForce,
+    Role, StepLoop, Transport, WaitConfig,
+};
+
+/// Constant-force cutter (test double).
+#[derive(Debug, Parser)]
+struct Cli {
+    /// Job file (accepted for protocol compatibility, not read).
+    #[arg(long)]
+    job: std::path::PathBuf,
+    /// Service prefix.
+    #[arg(long)]
+    prefix: String,
+    /// Force on the tool (N, world): fx,fy,fz.
+    #[arg(
+        long,
+        default_value = "0,-100,0",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    force_n: Vec<f64>,
+    /// Deadline (s).
+    #[arg(long, default_value_t = 5.0)]
+    deadline_s: f64,
+}
+
+struct Constant([f64; 3]);
+
+impl StepLoop for Constant {
+    type Error = CosimError;
+    fn run<T: Transport>(
+        &mut self,
+        ep: &mut Endpoint<T>,
+        start: &Control,
+    ) -> Result<u64, CosimError> {
+        for n in 0..start.steps {
+            let tcp = ep.recv_tcp(n)?;
+            let f = MillingForce {
+                header: ep.header(n, tcp.header.time),
+                force: self.0,
+                in_cut: 1,
+                ..Default::default()
+            };
+            ep.send(&Message::Force(f))?;
+        }
+        Ok(start.steps)
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let _ = &cli.job;
+    if cli.force_n.len() != 3 {
+        eprintln!(
+            "const-force-cutter: error: --force-n needs 3 components, got {}",
+            cli.force_n.len()
+        );
+        return ExitCode::from(exit_code::BAD_INPUT as u8);
+    }
+    let flag = match interrupt_flag() {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("const-force-cutter: error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let t = match IoxTransport::new(&cli.prefix, Role::Cutter) {
+        Ok(t) => t,
+        Err(e) => {
+            print_error("const-force-cutter", &e);
+            return ExitCode::from(1);
+        }
+    };
+    let wait = WaitConfig {
+        deadline: Duration::from_secs_f64(cli.deadline_s),
+        ..Default::default()
+    };
+    let mut ep = Endpoint::new(t, wait).with_interrupt(flag);
+    let mut lp = Constant([cli.force_n[0], cli.force_n[1], cli.force_n[2]]);
+    match serve(&mut ep, &mut lp) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            print_error("const-force-cutter", &e);
+            let code = e.exit_code();
+            if !matches!(e, CosimError::PeerAborted { .. }) {
+                ep.send_abort(code, &format!("cutter: {e}"));
+            }
+            ExitCode::from(code as u8)
+        }
+    }
+}
