@@ -27,7 +27,7 @@ pub enum Command {
         /// Service prefix of the process set.
         #[arg(long)]
         prefix: String,
-        /// Cutting engine: dexel or analytic (default: the job's cutting.engine, else analytic).
+        /// Cutting engine: dexel or analytic (default: the job's cutting.engine, else dexel).
         #[arg(long)]
         engine: Option<String>,
         /// Deadline for a peer's message during a run (s).
@@ -36,6 +36,9 @@ pub enum Command {
         /// Busy-poll time before blocking on the wake event (µs).
         #[arg(long, default_value_t = 20)]
         spin_us: u64,
+        /// Write the machined workpiece of the last run as STL at shutdown (dexel engine).
+        #[arg(long)]
+        stl: Option<PathBuf>,
     },
     /// Run on its own: TCP-state (pose) CSV in, milling-force CSV out.
     Standalone {
@@ -48,6 +51,9 @@ pub enum Command {
         /// Output milling-force CSV.
         #[arg(long)]
         out: PathBuf,
+        /// Also write the machined workpiece as STL (dexel engine).
+        #[arg(long)]
+        stl: Option<PathBuf>,
         /// Cutting engine: dexel or analytic.
         #[arg(long)]
         engine: Option<String>,

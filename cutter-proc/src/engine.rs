@@ -46,4 +46,12 @@ pub trait CutterEngine: Send {
     fn reset(&mut self, dt: f64);
     /// Compute the milling wrench for the tool state at t_n (and remove material).
     fn step(&mut self, state: &ToolState) -> Result<CutResult, CutterError>;
+    /// Export the machined workpiece as a binary STL surface (m). Engines without a workpiece model say so.
+    fn export_stl(&self, path: &std::path::Path) -> Result<(), CutterError> {
+        Err(CutterError::InvalidParameter {
+            name: "stl export".into(),
+            value: path.display().to_string(),
+            reason: format!("the {} engine has no workpiece model; use the dexel engine", self.name()),
+        })
+    }
 }

@@ -5,6 +5,9 @@
 //! * [`tool`]: tool geometry, cutting coefficients, discretisation, the paper's case.
 //! * [`mechanistic`]: the one implementation of Eqs. 2–4 (element forces, rotation, wrench at the TCP).
 //! * [`analytic`]: `AnalyticEngine`, h = f_z·sin φ against a box stock.
+//! * [`dexel`]: `DexelEngine`, tri-dexel workpiece, tooth-resolved removal, chip thickness read from the
+//!   dexels, STL export of the machined stock.
+//! * [`stock`]: the box stock of the job.
 
 pub mod analytic;
 pub mod dexel;

@@ -29,7 +29,7 @@ fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
 
 fn default_engine(job: &Job, cli: Option<String>) -> String {
     cli.or(job.cutting.engine.clone())
-        .unwrap_or_else(|| "analytic".into())
+        .unwrap_or_else(|| cutter_proc::node::DEFAULT_ENGINE.into())
 }
 
 fn real_main(cli: Cli) -> i32 {
@@ -40,6 +40,7 @@ fn real_main(cli: Cli) -> i32 {
             engine,
             deadline_s,
             spin_us,
+            stl,
         } => {
             if let Err(e) = ipc_types::names::validate_prefix(&prefix) {
                 eprintln!("cutter-proc: error: {e}");
@@ -78,7 +79,10 @@ fn real_main(cli: Cli) -> i32 {
             let mut lp = CutterLoop { engine };
             tracing::info!(engine = name, prefix, "cutter-proc ready");
             match serve(&mut ep, &mut lp) {
-                Ok(()) => exit_code::OK,
+                Ok(()) => match stl.map(|p| lp.engine.export_stl(p.as_path())) {
+                    Some(Err(e)) => fail(None, exit_code::RUN_FAILED, &e),
+                    _ => exit_code::OK,
+                },
                 Err(e) => {
                     let code = match &e {
                         NodeError::Cosim(c) => c.exit_code(),
@@ -100,6 +104,7 @@ fn real_main(cli: Cli) -> i32 {
             poses,
             out,
             engine,
+            stl,
         } => {
             let (job, _) = match Job::load(&job) {
                 Ok(j) => j,
@@ -134,6 +139,11 @@ fn real_main(cli: Cli) -> i32 {
             if let Err(e) = std::fs::write(&out, text) {
                 eprintln!("cutter-proc: error: cannot write {}: {e}", out.display());
                 return exit_code::RUN_FAILED;
+            }
+            if let Some(p) = stl {
+                if let Err(e) = eng.export_stl(&p) {
+                    return fail(None, exit_code::RUN_FAILED, &e);
+                }
             }
             exit_code::OK
         }

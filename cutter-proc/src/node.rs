@@ -10,6 +10,7 @@ use ipc_types::{
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use crate::analytic::AnalyticEngine;
+use crate::dexel::{DexelEngine, DexelParameters};
 use crate::stock::StockBox;
 use crate::tool::{CuttingCoefficients, CuttingParameters, Tool};
 use crate::{CutResult, CutterEngine, CutterError, ToolState};
@@ -28,6 +29,9 @@ pub enum NodeError {
 /// Engines selectable from the CLI / job file.
 pub const ENGINES: [&str; 2] = ["dexel", "analytic"];
 
+/// Engine used when neither the CLI nor the job names one.
+pub const DEFAULT_ENGINE: &str = "dexel";
+
 /// Tool, coefficients and cutting parameters of a job.
 pub fn case_from_job(
     job: &Job,
@@ -41,7 +45,7 @@ pub fn case_from_job(
     let parameters = CuttingParameters {
         spindle_speed: job.spindle_speed(),
         axial_slices: c.axial_slices,
-        sliced_height: c.sliced_height_mm.unwrap_or(t.flute_length_mm) * 1e-3,
+        sliced_height: c.sliced_height_mm.map(|h| h * 1e-3).unwrap_or_else(|| default_sliced_height(job)),
     };
     parameters.validate(&tool)?;
     let stock = StockBox::new(mm3(job.stock.min_mm), mm3(job.stock.max_mm))?;
@@ -68,17 +72,38 @@ pub fn engine_from_job(job: &Job, name: &str) -> Result<Box<dyn CutterEngine>, C
 }
 
 fn dexel_from_job(
-    _job: &Job,
-    _tool: Tool,
-    _coefficients: CuttingCoefficients,
-    _parameters: CuttingParameters,
-    _stock: StockBox,
+    job: &Job,
+    tool: Tool,
+    coefficients: CuttingCoefficients,
+    parameters: CuttingParameters,
+    stock: StockBox,
 ) -> Result<Box<dyn CutterEngine>, CutterError> {
-    Err(CutterError::InvalidParameter {
-        name: "cutting engine".into(),
-        value: "dexel".into(),
-        reason: "the dexel engine is not wired to the job yet; use analytic".into(),
-    })
+    let mut p = DexelParameters::default();
+    if let Some(s) = job.cutting.dexel_spacing_mm {
+        p.spacing = s * 1e-3;
+    }
+    Ok(Box::new(DexelEngine::new(tool, coefficients, parameters, stock, p)?))
+}
+
+/// Default height of the sliced band (m): the stock's extent above the tool tip along the tool axis at the
+/// path start (the axial depth of cut) plus 0.5 mm for deflection, within the flute length.
+pub fn default_sliced_height(job: &Job) -> f64 {
+    let (start, _) = job.path_endpoints();
+    let axis = job.tool_axis();
+    let (lo, hi) = (mm3(job.stock.min_mm), mm3(job.stock.max_mm));
+    let mut ap: f64 = 0.0;
+    for i in 0..8 {
+        let c = [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ];
+        // Height above the tip = along −axis (the axis points from the spindle to the tip).
+        let h = -((c[0] - start[0]) * axis[0] + (c[1] - start[1]) * axis[1] + (c[2] - start[2]) * axis[2]);
+        ap = ap.max(h);
+    }
+    let flute = job.tool.flute_length_mm * 1e-3;
+    (ap + 0.5e-3).clamp(0.1e-3, flute)
 }
 
 /// Decode a TCP state.
@@ -132,10 +157,8 @@ impl StepLoop for CutterLoop {
                 .engine
                 .step(&tool_state(&tcp))
                 .map_err(|source| NodeError::Engine { step: n, source })?;
-            ep.send(&Message::Force(milling_force(
-                ep.header(n, tcp.header.time),
-                &r,
-            )))?;
+            let msg = Message::Force(milling_force(ep.header(n, tcp.header.time), &r));
+            ep.send_step(&msg, Role::Robot, n, n + 1 == start.steps)?;
         }
         Ok(start.steps)
     }

@@ -2,7 +2,7 @@
 //! (a) dexel chip thickness vs f_z·sin φ (RMS ≤ 5 % of f_z over the engaged arc), (b) mean forces over a
 //! revolution vs the Altintas closed form (≤ 2 %), (c) chip per tooth ∝ preceding pitch (190/180, 170/180,
 //! within 5 %), (d) removed volume = ae·ap·length (≤ 1 %), (e) zero force before contact and after exit,
-//! force growing through entry — for up- and down-milling.
+//! force growing through entry — for up- and down-milling; and (b) for a 3-flute straight-fluted (helix 0) tool.
 
 mod common;
 
@@ -207,4 +207,66 @@ fn up_milling_pass_matches_analytic_and_closed_form() {
 fn down_milling_pass_matches_analytic_and_closed_form() {
     let p = pass(false, DexelParameters::default().spacing);
     check(&p, "down");
+}
+
+#[test]
+fn straight_fluted_three_flute_tool_mean_matches_closed_form() {
+    // helix 0 (the straight-flute branch of the sweep) and 3 equal flutes, half-immersion up-milling
+    let case = paper_case();
+    let tool = cutter_proc::Tool::uniform(0.010, 3, 0.0, 0.020).unwrap();
+    let stock = StockBox::new([0.0, 0.0, -0.004], [LX, 0.008, 0.0]).unwrap();
+    let mut dex = DexelEngine::new(
+        tool.clone(),
+        case.coefficients,
+        case.parameters,
+        stock,
+        DexelParameters::default(),
+    )
+    .unwrap();
+    dex.reset(1e-4);
+    let period = case.parameters.revolution_period();
+    let vf = 3.0 * FZ / period;
+    let x0 = -0.0052;
+    let t_win = (0.008 - x0) / vf;
+    let mut mean = Vector3::zeros();
+    let mut n_win = 0;
+    let mut hmax: f64 = 0.0;
+    for n in 0..((0.0085 + 3.0 * vf * period - x0) / (vf * 1e-4)) as usize {
+        let t = n as f64 * 1e-4;
+        let st = state(
+            t,
+            Vector3::new(x0 + vf * t, 0.0, -AP),
+            down(),
+            Vector3::new(vf, 0.0, 0.0),
+        );
+        let r = dex.step(&st).unwrap();
+        if t >= t_win && t < t_win + 3.0 * period - 1e-9 {
+            mean += r.force;
+            n_win += 1;
+            hmax = hmax.max(r.max_chip_thickness);
+        }
+    }
+    mean /= n_win as f64;
+    let (cf, _) = closed_form_mean(
+        &case.coefficients,
+        0.0,
+        PI / 2.0,
+        AP,
+        3.0 * FZ,
+        3,
+        0.005,
+        0.0,
+    );
+    println!(
+        "3 flutes, helix 0: mean F {:?} vs closed form {:?}; max h {:.4} f_z",
+        mean.as_slice(),
+        cf.as_slice(),
+        hmax / FZ
+    );
+    assert_eq!(n_win, 160);
+    for i in 0..3 {
+        assert!((mean[i] - cf[i]).abs() <= 0.02 * cf.norm(), "component {i}");
+    }
+    assert!((hmax / FZ - 1.0).abs() < 0.05);
+    assert_eq!(dex.deep_material_hits(), 0);
 }

@@ -239,3 +239,35 @@ fn small_tilt_is_swept_and_cuts_like_the_straight_tool() {
     assert!((f1 - f0).norm() < 0.03 * f0.norm());
     assert!((v1 / v0 - 1.0).abs() < 0.02);
 }
+
+#[test]
+fn unsupported_motions_are_errors_and_air_jumps_are_not() {
+    let stock = StockBox::new([0.0, 0.0, -0.004], [0.012, 0.008, 0.0]).unwrap();
+    let mut eng = dexel(stock);
+    eng.reset(1e-4);
+    let v = Vector3::new(vf(), 0.0, 0.0);
+    // far approach then a 0.3 m jump through the air next to the stock: fine, nothing cut
+    eng.step(&state(0.0, Vector3::new(-0.3, 0.0, -AP), down(), v))
+        .unwrap();
+    let r = eng
+        .step(&state(1e-4, Vector3::new(-0.0055, 0.0, -AP), down(), v))
+        .unwrap();
+    assert!(!r.in_cut && r.removed_volume == 0.0);
+    // a 30 mm jump through the stock in one step is too large to sweep (a 6 mm one is swept in sub-steps)
+    let e = eng.step(&state(2e-4, Vector3::new(0.025, 0.0, -AP), down(), v));
+    assert!(e.is_err(), "{e:?}");
+    // tool axis 45° from every world axis direction it could be aligned with
+    let tilt = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI / 4.0) * down();
+    assert!(eng
+        .step(&state(3e-4, Vector3::new(-0.01, 0.0, -AP), tilt, v))
+        .is_err());
+    // non-finite input; time going backwards
+    assert!(eng
+        .step(&state(4e-4, Vector3::new(f64::NAN, 0.0, -AP), down(), v))
+        .is_err());
+    eng.step(&state(5e-4, Vector3::new(-0.01, 0.0, -AP), down(), v))
+        .unwrap();
+    assert!(eng
+        .step(&state(5e-4, Vector3::new(-0.01, 0.0, -AP), down(), v))
+        .is_err());
+}

@@ -29,6 +29,10 @@ pub mod exit_code {
     pub const INTERRUPTED: i32 = 130;
 }
 
+/// The optimiser is woken every this many steps by the robot and the cutter (it must stay below the setpoint
+/// window so the robot never starves).
+pub const OPTIMISER_WAKE_STRIDE: u64 = 16;
+
 /// Timing of receives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WaitConfig {
@@ -191,17 +195,46 @@ impl<T: Transport> Endpoint<T> {
         Header::new(self.role(), self.run_id, step, time)
     }
 
-    /// Publish a message.
+    /// Publish a message and wake every receiver of its channel.
     pub fn send(&mut self, msg: &Message) -> Result<(), CosimError> {
-        self.transport.send(msg).map_err(CosimError::from)
+        self.transport.send(msg)?;
+        let me = self.role();
+        for r in msg.channel().subscribers().iter().filter(|r| **r != me) {
+            self.transport.wake(*r)?;
+        }
+        Ok(())
+    }
+
+    /// Publish a message and wake only `wake` (the others find it when they next poll or are woken).
+    pub fn send_waking(&mut self, msg: &Message, wake: &[Role]) -> Result<(), CosimError> {
+        self.transport.send(msg)?;
+        for r in wake {
+            self.transport.wake(*r)?;
+        }
+        Ok(())
+    }
+
+    /// Publish a step's data message (TcpState, MillingForce) from the critical path: wake the critical peer
+    /// always, and the optimiser (which only needs to keep its setpoint window full) every
+    /// [`OPTIMISER_WAKE_STRIDE`] steps and at the last step.
+    pub fn send_step(&mut self, msg: &Message, critical_peer: Role, step: u64, last: bool) -> Result<(), CosimError> {
+        self.transport.send(msg)?;
+        self.transport.wake(critical_peer)?;
+        if last || step % OPTIMISER_WAKE_STRIDE == 0 {
+            self.transport.wake(Role::Optimiser)?;
+        }
+        Ok(())
+    }
+
+    /// Wake a peer explicitly (after a burst of [`Self::send_waking`] with no one to wake).
+    pub fn wake(&mut self, peer: Role) -> Result<(), CosimError> {
+        self.transport.wake(peer).map_err(CosimError::from)
     }
 
     /// Tell every peer that this process gives up with `exit_code` (best effort).
     pub fn send_abort(&mut self, exit_code: i32, reason: &str) {
         let h = self.header(0, 0.0);
-        let _ = self
-            .transport
-            .send(&Message::Abort(Abort::new(h, exit_code as u32, reason)));
+        let _ = self.send(&Message::Abort(Abort::new(h, exit_code as u32, reason)));
     }
 
     /// Liveness of a peer.

@@ -161,7 +161,7 @@ pub struct CuttingSection {
     #[serde(default)]
     pub dexel_spacing_mm: Option<f64>,
     /// Height of the axial band above the tool tip cut into `axial_slices` slices (mm); material above it makes
-    /// no force. Default: the flute length. Set it a little above the axial depth of cut.
+    /// no force. Default: the stock's height above the tool tip at the path start plus 0.5 mm.
     #[serde(default)]
     pub sliced_height_mm: Option<f64>,
 }
@@ -497,7 +497,7 @@ impl Job {
 
 /// mm → m for a 3-vector.
 pub fn mm3(v: [f64; 3]) -> [f64; 3] {
-    [v[0] * 1e-3, v[1] * 1e-3, v[2] * 1e-3]
+    [v[0] / 1000.0, v[1] / 1000.0, v[2] / 1000.0]
 }
 
 fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {

@@ -36,8 +36,8 @@ pub enum Command {
         /// Deadline for the peers to answer the handshake (s).
         #[arg(long, default_value_t = 30.0)]
         startup_s: f64,
-        /// Busy-poll time before blocking on the wake event (µs).
-        #[arg(long, default_value_t = 20)]
+        /// Busy-poll time before blocking on the wake event (µs); the optimiser is off the critical path.
+        #[arg(long, default_value_t = 0)]
         spin_us: u64,
         /// No progress bar.
         #[arg(long)]

@@ -5,8 +5,8 @@
 use std::time::Duration;
 
 use ipc_types::{
-    Control, ControlKind, CosimError, Endpoint, Message, MillingForce, Phase, Role, Setpoint, StatusKind, TcpState,
-    Transport, DEFAULT_SETPOINT_WINDOW,
+    Control, ControlKind, CosimError, Endpoint, Message, MillingForce, Phase, Role, Setpoint,
+    StatusKind, TcpState, Transport, DEFAULT_SETPOINT_WINDOW,
 };
 
 /// What one run produced, step by step.
@@ -31,7 +31,11 @@ impl<T: Transport> Cosim<T> {
     /// Handshake with the robot and the cutter.
     pub fn connect(mut ep: Endpoint<T>) -> Result<Self, CosimError> {
         ep.handshake(Duration::from_millis(50))?;
-        Ok(Self { ep, window: DEFAULT_SETPOINT_WINDOW, next_run_id: 1 })
+        Ok(Self {
+            ep,
+            window: DEFAULT_SETPOINT_WINDOW,
+            next_run_id: 1,
+        })
     }
 
     /// The endpoint (for aborts on failure).
@@ -41,7 +45,12 @@ impl<T: Transport> Cosim<T> {
 
     /// Run the setpoints (step indices 0..n, times n·dt) from the initial state (stock and robot reset).
     /// `on_step` is called after each step (progress reporting).
-    pub fn run(&mut self, setpoints: &[Setpoint], dt: f64, mut on_step: impl FnMut(u64)) -> Result<RunTrace, CosimError> {
+    pub fn run(
+        &mut self,
+        setpoints: &[Setpoint],
+        dt: f64,
+        mut on_step: impl FnMut(u64),
+    ) -> Result<RunTrace, CosimError> {
         let run_id = self.next_run_id;
         self.next_run_id += 1;
         let ep = &mut self.ep;
@@ -56,15 +65,16 @@ impl<T: Transport> Cosim<T> {
         };
         ep.send(&Message::Control(start))?;
         let mut sent = 0u64;
-        let send_upto = |ep: &mut Endpoint<T>, sent: &mut u64, upto: u64| -> Result<(), CosimError> {
-            while *sent < steps && *sent <= upto {
-                let mut sp = setpoints[*sent as usize];
-                sp.header = ep.header(*sent, sp.header.time);
-                ep.send(&Message::Setpoint(sp))?;
-                *sent += 1;
-            }
-            Ok(())
-        };
+        let send_upto =
+            |ep: &mut Endpoint<T>, sent: &mut u64, upto: u64| -> Result<(), CosimError> {
+                while *sent < steps && *sent <= upto {
+                    let mut sp = setpoints[*sent as usize];
+                    sp.header = ep.header(*sent, sp.header.time);
+                    ep.send(&Message::Setpoint(sp))?;
+                    *sent += 1;
+                }
+                Ok(())
+            };
         send_upto(ep, &mut sent, self.window)?;
         let mut trace = RunTrace {
             run_id,
@@ -79,7 +89,11 @@ impl<T: Transport> Cosim<T> {
             trace.force.push(f);
             on_step(n);
         }
-        let end = Control { header: ep.header(steps, 0.0), kind: ControlKind::RunEnd as u32, ..Default::default() };
+        let end = Control {
+            header: ep.header(steps, 0.0),
+            kind: ControlKind::RunEnd as u32,
+            ..Default::default()
+        };
         ep.send(&Message::Control(end))?;
         for peer in [Role::Robot, Role::Cutter] {
             let st = ep.recv_status(peer, StatusKind::RunDone, Phase::Run)?;
@@ -96,7 +110,11 @@ impl<T: Transport> Cosim<T> {
 
     /// Tell the peers to exit cleanly.
     pub fn shutdown(mut self) -> Result<(), CosimError> {
-        let c = Control { header: self.ep.header(0, 0.0), kind: ControlKind::Shutdown as u32, ..Default::default() };
+        let c = Control {
+            header: self.ep.header(0, 0.0),
+            kind: ControlKind::Shutdown as u32,
+            ..Default::default()
+        };
         self.ep.send(&Message::Control(c))
     }
 }

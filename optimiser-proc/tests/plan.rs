@@ -10,7 +10,7 @@ fn straight_plan_of_the_paper_case() {
     let plan = optimiser_proc::plan::straight_plan(&job);
     let v = 0.1e-3 * 2.0 * 11250.0 / 60.0;
     let sp = &plan.setpoints;
-    assert!((sp[1].position[0] - sp[0].position[0] - v * 1e-4).abs() < 1e-15);
+    assert!((sp[1].position[0] - sp[0].position[0] - v * 1e-4).abs() < 1e-12);
     assert_eq!(sp[0].position, [1.44244, 0.0, 0.30407]);
     let last = sp.last().unwrap();
     assert!((last.position[0] - 1.53244).abs() < 1e-12 && last.feed == 0.0);

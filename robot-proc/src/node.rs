@@ -5,7 +5,9 @@
 use std::time::Instant;
 
 use ipc_types::job::Job;
-use ipc_types::{Control, CosimError, Endpoint, Message, MillingForce, Setpoint, StepLoop, TcpState, Transport};
+use ipc_types::{
+    Control, CosimError, Endpoint, Message, MillingForce, Setpoint, StepLoop, TcpState, Transport,
+};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use crate::kinematics::Kinematics;
@@ -28,8 +30,16 @@ pub const MODELS: [&str; 2] = ["flexible", "rigid"];
 
 /// Convert a message position/orientation pair to an isometry (the quaternion is re-normalised).
 pub fn isometry(position: &[f64; 3], orientation: &[f64; 4]) -> Isometry3<f64> {
-    let q = Quaternion::new(orientation[3], orientation[0], orientation[1], orientation[2]);
-    Isometry3::from_parts(Translation3::new(position[0], position[1], position[2]), UnitQuaternion::from_quaternion(q))
+    let q = Quaternion::new(
+        orientation[3],
+        orientation[0],
+        orientation[1],
+        orientation[2],
+    );
+    Isometry3::from_parts(
+        Translation3::new(position[0], position[1], position[2]),
+        UnitQuaternion::from_quaternion(q),
+    )
 }
 
 /// Decode a setpoint.
@@ -45,7 +55,10 @@ pub fn command(sp: &Setpoint) -> TcpCommand {
 
 /// Decode a milling force.
 pub fn wrench(f: &MillingForce) -> Wrench {
-    Wrench { force: Vector3::from(f.force), moment: Vector3::from(f.moment) }
+    Wrench {
+        force: Vector3::from(f.force),
+        moment: Vector3::from(f.moment),
+    }
 }
 
 /// Encode a TCP sample (header filled by the caller).
@@ -107,14 +120,22 @@ pub struct RobotLoop {
 impl RobotLoop {
     /// Wrap a model.
     pub fn new(model: Box<dyn RobotSimulator>) -> Self {
-        Self { model, newton_iterations: 0, model_seconds: 0.0 }
+        Self {
+            model,
+            newton_iterations: 0,
+            model_seconds: 0.0,
+        }
     }
 }
 
 impl StepLoop for RobotLoop {
     type Error = NodeError;
 
-    fn run<T: Transport>(&mut self, ep: &mut Endpoint<T>, start: &Control) -> Result<u64, NodeError> {
+    fn run<T: Transport>(
+        &mut self,
+        ep: &mut Endpoint<T>,
+        start: &Control,
+    ) -> Result<u64, NodeError> {
         let (steps, dt) = (start.steps, start.dt);
         self.newton_iterations = 0;
         self.model_seconds = 0.0;
@@ -123,10 +144,15 @@ impl StepLoop for RobotLoop {
         }
         let sp = ep.recv_setpoint(0)?;
         let t0 = Instant::now();
-        let mut sample =
-            self.model.start(&command(&sp), dt).map_err(|source| NodeError::Model { step: 0, source })?;
+        let mut sample = self
+            .model
+            .start(&command(&sp), dt)
+            .map_err(|source| NodeError::Model { step: 0, source })?;
         self.model_seconds += t0.elapsed().as_secs_f64();
-        ep.send(&Message::Tcp(tcp_state(ep.header(0, sp.header.time), &sample)))?;
+        ep.send(&Message::Tcp(tcp_state(
+            ep.header(0, sp.header.time),
+            &sample,
+        )))?;
         for n in 0..steps - 1 {
             let f = ep.recv_force(n)?;
             let sp = ep.recv_setpoint(n + 1)?;
@@ -134,10 +160,16 @@ impl StepLoop for RobotLoop {
             sample = self
                 .model
                 .step(&command(&sp), &wrench(&f))
-                .map_err(|source| NodeError::Model { step: n + 1, source })?;
+                .map_err(|source| NodeError::Model {
+                    step: n + 1,
+                    source,
+                })?;
             self.model_seconds += t0.elapsed().as_secs_f64();
             self.newton_iterations += self.model.stats().newton_iterations as u64;
-            ep.send(&Message::Tcp(tcp_state(ep.header(n + 1, sp.header.time), &sample)))?;
+            ep.send(&Message::Tcp(tcp_state(
+                ep.header(n + 1, sp.header.time),
+                &sample,
+            )))?;
         }
         // The last force closes the lock-step of this run.
         ep.recv_force(steps - 1)?;
@@ -155,7 +187,13 @@ pub fn run_standalone(
 ) -> Result<Vec<TcpState>, NodeError> {
     let mut out = Vec::with_capacity(setpoints.len());
     let zero = Wrench::default();
-    let force_at = |step: u64| forces.iter().find(|f| f.header.step == step).map(wrench).unwrap_or(zero);
+    let force_at = |step: u64| {
+        forces
+            .iter()
+            .find(|f| f.header.step == step)
+            .map(wrench)
+            .unwrap_or(zero)
+    };
     for (i, sp) in setpoints.iter().enumerate() {
         let step = i as u64;
         let h = ipc_types::Header::new(ipc_types::Role::Robot, 0, step, sp.header.time);
@@ -171,7 +209,10 @@ pub fn run_standalone(
 }
 
 /// The flexible TX200 placed as the job says.
-fn flexible_from_job(_kin: Kinematics, _q_ref: [f64; 6]) -> Result<Box<dyn RobotSimulator>, RobotError> {
+fn flexible_from_job(
+    _kin: Kinematics,
+    _q_ref: [f64; 6],
+) -> Result<Box<dyn RobotSimulator>, RobotError> {
     Err(RobotError::InvalidParameter {
         name: "robot model".into(),
         value: "flexible".into(),

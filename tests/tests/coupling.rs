@@ -76,7 +76,7 @@ fn a_b_three_processes_end_to_end_and_bit_identical_to_inproc() {
     assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
 
     let out2 = scratch("ab-inproc");
-    run_inproc(&job, &out2, "rigid", "analytic").unwrap();
+    run_inproc(&job, &out2, "rigid", cutter_proc::node::DEFAULT_ENGINE).unwrap();
     assert!(
         iox_csv == results_csv(&out2),
         "iceoryx2 and in-process runs must give bit-identical CSV"
@@ -288,7 +288,7 @@ fn g_two_cosimulations_at_once_do_not_interfere() {
     // Each equals the same job run alone in-process.
     for (job, out, tag) in [(&job_a, &oa, "ga-ref"), (&job_b, &ob, "gb-ref")] {
         let r = scratch(tag);
-        run_inproc(job, &r, "rigid", "analytic").unwrap();
+        run_inproc(job, &r, "rigid", cutter_proc::node::DEFAULT_ENGINE).unwrap();
         assert!(
             results_csv(out) == results_csv(&r),
             "{tag}: concurrent run differs from a solo run"

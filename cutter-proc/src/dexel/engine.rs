@@ -1,12 +1,12 @@
 //! Tri-dexel cutting engine: tooth-resolved material removal and uncut chip thickness read from the dexels,
-//! forces by the shared mechanistic model (paper §2.1, Eqs. 2–4; the dexel chip extraction of ref. [23]).
+//! forces by the shared mechanistic model (paper §2.1, Eqs. 2–4; the dexel chip extraction of ref. 23).
 //!
 //! # Material removal (per step, from the previous pose to the current one)
 //! The material is removed by the *edges*, not by the whole tool envelope, so that the surface left by each
 //! tooth is kept and the next tooth meets exactly the chip that tooth left. Between the previous state
 //! (t_{n−1}, pose_{n−1}) and the current one the motion is split into M sub-steps (M ≥ Ω·dt / max_substep_angle,
 //! and enough that the tool moves less than a quarter of the band width per sub-step); the pose is interpolated
-//! (translation linearly, rotation by slerp), so lateral deflection and small tilts are swept. In sub-step i,
+//! (translation linearly, rotation by normalised quaternion interpolation ≈ slerp for the small rotations of a step), so lateral deflection and small tilts are swept. In sub-step i,
 //! flute j sweeps, at every height u ∈ [0, flute_length] above the tip, the wedge of angles
 //! [θ_j(u, t_i) − ε, θ_j(u, t_{i+1})] (helix lag included, ε = 5 % overlap so that no sliver survives between
 //! consecutive wedges), restricted to the annulus R − w ≤ r ≤ R around the interpolated axis (mid sub-step).
@@ -29,12 +29,20 @@
 //! angle θ, and h below `min_chip_thickness` counts as no contact. Errors: the
 //! along-ray position is exact (f32, 7 nm), the interpolation error is O((s/R)²·f_z) (2·10⁻⁴ f_z at s = 0.2 mm),
 //! the swept-surface error above, and near a face of the stock the h step is smeared over one ray spacing.
-//! A straight feed at steady state therefore gives h = f_z,j·sin φ within ≈ 1 % (tests `dexel_*`).
+//! The dexel value is the radial distance between two circles, i.e. f_z·sin φ + f_z²·cos²φ / (2R) + …: the
+//! kinematic formula misses the second term (≤ 1 µm = 1 % of f_z in the paper's case, largest at φ = 0 and
+//! 180°), which the dexels capture. On the straight half-immersion pass of the paper's case the RMS difference
+//! to f_z·sin φ is 0.9 % (up-milling) and 1.2 % (down-milling) of f_z at the default settings, and the mean
+//! forces are within 1 % of the closed form (tests `dexel_straight_cut`, `dexel_convergence`).
 //!
 //! # Supported motions
 //! The tool axis must be within 20° of a world axis (vertical or horizontal milling, with small tilts); at most
 //! [`MAX_SUBSTEPS`] sub-steps per step. Material deeper than the band inside the tool (a tool started inside
-//! the stock) is not removed and is counted by [`DexelEngine::deep_material_hits`].
+//! the stock) is not removed and is counted by [`DexelEngine::deep_material_hits`]. Only the peripheral edges
+//! are modelled (Eq. 2): the end face neither cuts nor produces force, so plunging and ramping are not
+//! supported (the tip plane bounds the removal: the floor is left exactly at the tip). The tool body is the
+//! fluted cylinder; the shank does not remove material. Material above the sliced band is removed without force
+//! and reported by [`DexelEngine::unsliced_removed_volume`].
 
 use std::f64::consts::{PI, TAU};
 
@@ -59,7 +67,11 @@ const MAX_TILT_COS: f64 = 0.939_692_620_785_908_4; // cos 20°
 #[serde(deny_unknown_fields, default)]
 pub struct DexelParameters {
     /// Nominal dexel spacing (m), the same on the three axes (adjusted per axis to tile the stock exactly).
-    /// Default 0.2e-3 (0.2 mm; see the convergence study in BENCHMARKS.md).
+    /// Default 0.2e-3 (0.2 mm). Study (`tests/dexel_convergence.rs`, paper's case, straight half-immersion pass):
+    /// chip RMS error vs f_z·sin φ 0.99 / 0.90 / 0.90 / 0.94 % of f_z and mean-force error 0.42 / 0.35 / 0.47 /
+    /// 0.72 % at 0.4 / 0.2 / 0.1 / 0.05 mm (the residual is the time step, not the spacing; 0.8 mm: 8.9 %), removed
+    /// volume exact once the cut's faces fall on cell boundaries; memory 32 bytes per ray (6.4 MB for a
+    /// 100 × 50 × 20 mm stock at 0.2 mm, ×4 per halving of the spacing).
     pub spacing: f64,
     /// Largest spindle rotation per removal sub-step (rad). Default 10° (1 sub-step at 11 250 rpm, dt = 1e-4 s,
     /// i.e. 6.75° per step: chip RMS error 0.9 % of f_z; 2.5° → 3 sub-steps, 0.56 %, about twice the time).
@@ -301,6 +313,26 @@ impl DexelEngine {
         self.last_removed
     }
 
+    /// Whether the box bounding the tool body at both poses (hence the straight motion between them) meets the
+    /// stock.
+    fn path_may_touch_stock(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+        let r = self.model.radius();
+        let len = self.model.tool().flute_length;
+        let stock = self.dexel.stock();
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for pose in [a, b] {
+            let f = Frame::new(pose);
+            for p in [f.tip, f.tip - len * f.axis] {
+                lo = lo.inf(&p.add_scalar(-r));
+                hi = hi.sup(&p.add_scalar(r));
+            }
+        }
+        (0..3).all(|i| hi[i] >= stock.min[i] && lo[i] <= stock.max[i])
+    }
+
     /// Chip thickness of all elements at the current pose (before removal); returns the band width used.
     fn measure_chips(&mut self, f: &Frame, g_axis: usize, spindle_angle: f64, band: f64) {
         let m = &self.model;
@@ -353,6 +385,7 @@ impl DexelEngine {
                 e[g] = 1.0;
                 let i_f = ((p[pa] - nmin[pa]) / sp[pa] - 0.5).floor();
                 let mut samples = [(0.0f64, 0.0f64); 2];
+                let mut dist = [0.0f64; 2];
                 let mut ns_ok = 0;
                 for di in 0..2 {
                     // a ray beyond the stock face is a virtual empty ray (h = 0 there), so that the h step
@@ -412,6 +445,7 @@ impl DexelEngine {
                     // angle relative to the element, wrapped to (−π, π]
                     let dpsi = (psi - theta + PI).rem_euclid(TAU) - PI;
                     samples[ns_ok] = (dpsi, h);
+                    dist[ns_ok] = (o[pa] - p[pa]).abs();
                     ns_ok += 1;
                 }
                 // engagement from the nearer ray (so a face between two rays sits at their mid-line, i.e. on
@@ -421,7 +455,7 @@ impl DexelEngine {
                     1 => samples[0].1,
                     _ => {
                         let ((a0, h0), (a1, h1)) = (samples[0], samples[1]);
-                        let near = if a0.abs() <= a1.abs() { h0 } else { h1 };
+                        let near = if dist[0] <= dist[1] { h0 } else { h1 };
                         if near <= 0.0 {
                             0.0
                         } else if h0 > 0.0 && h1 > 0.0 && a0 * a1 <= 0.0 && (a1 - a0).abs() > 1e-12
@@ -651,6 +685,10 @@ impl CutterEngine for DexelEngine {
         "dexel"
     }
 
+    fn export_stl(&self, path: &std::path::Path) -> Result<(), CutterError> {
+        self.workpiece().write_stl(path)
+    }
+
     fn reset(&mut self, dt: f64) {
         self.dt = dt;
         self.dexel.reset();
@@ -728,7 +766,11 @@ impl CutterEngine for DexelEngine {
         let travel = (state.pose.translation.vector - pose_prev.translation.vector).norm();
         let n_angle = ((spindle - spindle_prev) / self.params.max_substep_angle).ceil();
         let n_trans = (travel / (0.25 * band)).ceil();
-        let n_sub = n_angle.max(n_trans).max(1.0);
+        let mut n_sub = n_angle.max(n_trans).max(1.0);
+        if n_sub > MAX_SUBSTEPS as f64 && !self.path_may_touch_stock(&pose_prev, &state.pose) {
+            // a jump through the air (e.g. the approach): nothing to remove
+            n_sub = 0.0;
+        }
         if n_sub > MAX_SUBSTEPS as f64 {
             return Err(CutterError::InvalidInput {
                 time: state.time,

@@ -2,10 +2,10 @@
 //! sorted material intervals along it (Van Hook 1986; Müller, Surmann & Weinert 2003, "tri-dexel").
 //!
 //! Grid g has its rays along axis g; they are indexed by the two other axes (t1, t2) in increasing axis order,
-//! ray (i1, i2) passing through the cell centres t1 = min[t1] + (i1 + ½)·s[t1], t2 = min[t2] + (i2 + ½)·s[t2].
-//! The spacing per axis is s[a] = extent[a] / n[a] with n[a] = round(extent[a] / spacing), so the box is tiled
-//! exactly. Each ray represents the prism of cross-section s[t1]·s[t2] around it, so each grid alone gives a
-//! volume Σ length·s[t1]·s[t2]; the three are redundant views of the same solid (each exact along its own axis).
+//! ray (i1, i2) passing through the cell centres t1 = min(t1) + (i1 + ½)·s(t1), t2 = min(t2) + (i2 + ½)·s(t2).
+//! The spacing per axis is s(a) = extent(a) / n(a) with n(a) = round(extent(a) / spacing), so the box is tiled
+//! exactly. Each ray represents the prism of cross-section s(t1)·s(t2) around it, so each grid alone gives a
+//! volume Σ length·s(t1)·s(t2); the three are redundant views of the same solid (each exact along its own axis).
 
 use crate::error::CutterError;
 use crate::stock::StockBox;

@@ -9,7 +9,7 @@ const INLINE: usize = 3;
 /// Sorted, disjoint material intervals of one ray.
 #[derive(Debug, Clone, PartialEq)]
 pub enum IntervalList {
-    /// At most [`INLINE`] intervals, the first `len` of `iv` are valid.
+    /// At most three intervals, the first `len` of `iv` are valid.
     Inline { len: u8, iv: [[f32; 2]; INLINE] },
     /// More intervals.
     Heap(Vec<[f32; 2]>),

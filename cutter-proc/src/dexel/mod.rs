@@ -1,4 +1,4 @@
-//! Tri-dexel workpiece engine (paper §2.1 and its ref. [23]): the stock as three orthogonal grids of dexels,
+//! Tri-dexel workpiece engine (paper §2.1 and its ref. 23): the stock as three orthogonal grids of dexels,
 //! tooth-resolved material removal, the uncut chip thickness read from the dexels and the forces of the shared
 //! mechanistic model (Eqs. 2–4). See [`engine`] for the method and its accuracy.
 

@@ -76,6 +76,11 @@ impl Transport for InprocTransport {
         Ok(())
     }
 
+    fn wake(&mut self, _peer: Role) -> Result<(), TransportError> {
+        // Crossbeam wakes a blocked receiver on send.
+        Ok(())
+    }
+
     fn try_recv(&mut self) -> Result<Option<Message>, TransportError> {
         if let Some(m) = self.pending.pop_front() {
             return Ok(Some(m));

@@ -2,9 +2,9 @@
 //!
 //! One iceoryx2 node per process, named `<prefix>/<role>`, with a configuration whose file prefix is
 //! [`file_prefix`]`(prefix)`: every shared-memory segment and record of the co-simulation carries it.
-//! Messages travel zero-copy over publish-subscribe services `<prefix>/<channel>`; after each send the
-//! publisher notifies the event service `<prefix>/wake/<role>` of each subscriber role, on which a blocked
-//! receiver waits with a timeout. Signal handling is left to the binaries (`ctrlc`), not to iceoryx2.
+//! Messages travel zero-copy over publish-subscribe services `<prefix>/<channel>`; a sender then notifies the
+//! event service `<prefix>/wake/<role>` of the receivers that may be blocked (see [`Transport::wake`]), on
+//! which a blocked receiver waits with a timeout. Signal handling is left to the binaries (`ctrlc`), not to iceoryx2.
 //!
 //! Stale resources: at start and on a liveness query, dead nodes of this prefix (a peer killed with
 //! `kill -9`) are cleaned with iceoryx2's `try_remove_stale_resources`; dropping the transport removes this
@@ -53,7 +53,6 @@ pub fn config_for(prefix: &str) -> Result<Config, TransportError> {
 
 struct Pub<T: ZeroCopySend + std::fmt::Debug + Copy + 'static> {
     publisher: Publisher<S, T, ()>,
-    wake: Vec<Notifier<S>>,
 }
 
 struct Ports {
@@ -74,6 +73,8 @@ struct Ports {
 struct Inner {
     ports: Ports,
     listener: Listener<S>,
+    /// Notifier of each peer's wake event (index = role index), for the roles this role sends to.
+    wake: [Option<Notifier<S>>; 3],
     // Declared last: ports and listener must drop before the node.
     node: Node<S>,
 }
@@ -193,14 +194,24 @@ impl IoxTransport {
             sub_abort: make_sub(&node, prefix, role, Channel::Abort)?
                 .ok_or_else(|| setup_err("abort subscriber", "every role subscribes to aborts"))?,
         };
+        let mut wake: [Option<Notifier<S>>; 3] = [None, None, None];
+        for ch in Channel::ALL.iter().filter(|c| c.publishers().contains(&role)) {
+            for r in ch.subscribers().iter().filter(|r| **r != role) {
+                if wake[r.index()].is_none() {
+                    let wn = wake_service_name(prefix, *r);
+                    wake[r.index()] = Some(
+                        event_service(&node, &wn)?
+                            .notifier_builder()
+                            .create()
+                            .map_err(|e| setup_err(format!("notifier {wn}"), e))?,
+                    );
+                }
+            }
+        }
         Ok(Self {
             role,
             prefix: prefix.to_string(),
-            inner: Some(Inner {
-                ports,
-                listener,
-                node,
-            }),
+            inner: Some(Inner { ports, listener, wake, node }),
         })
     }
 
@@ -258,20 +269,7 @@ fn make_pub<T: ZeroCopySend + std::fmt::Debug + Copy + 'static>(
         .max_loaned_samples(2)
         .create()
         .map_err(|e| setup_err(format!("publisher {name}"), e))?;
-    let mut wake = Vec::new();
-    for r in ch.subscribers() {
-        if *r == role {
-            continue;
-        }
-        let wn = wake_service_name(prefix, *r);
-        wake.push(
-            event_service(node, &wn)?
-                .notifier_builder()
-                .create()
-                .map_err(|e| setup_err(format!("notifier {wn}"), e))?,
-        );
-    }
-    Ok(Some(Pub { publisher, wake }))
+    Ok(Some(Pub { publisher }))
 }
 
 fn make_sub<T: ZeroCopySend + std::fmt::Debug + Copy + 'static>(
@@ -317,9 +315,6 @@ fn send_on<T: ZeroCopySend + std::fmt::Debug + Copy + 'static>(
     let sample = p.publisher.loan_uninit().map_err(|e| err(&e))?;
     let sample = sample.write_payload(msg);
     sample.send().map_err(|e| err(&e))?;
-    for n in &p.wake {
-        n.notify().map_err(|e| err(&e))?;
-    }
     Ok(())
 }
 
@@ -352,6 +347,16 @@ impl Transport for IoxTransport {
             Message::Control(m) => publish(&p.pub_control, r, Channel::Control, m),
             Message::Status(m) => publish(&p.pub_status, r, Channel::Status, m),
             Message::Abort(m) => send_on(&p.pub_abort, Channel::Abort, m),
+        }
+    }
+
+    fn wake(&mut self, peer: Role) -> Result<(), TransportError> {
+        match &self.inner().wake[peer.index()] {
+            Some(n) => n
+                .notify()
+                .map(|_| ())
+                .map_err(|e| TransportError::Send { channel: "wake event", reason: format!("{e:?}") }),
+            None => Ok(()),
         }
     }
 

@@ -78,8 +78,11 @@ pub enum PeerLiveness {
 pub trait Transport {
     /// The role of this endpoint.
     fn role(&self) -> Role;
-    /// Publish a message on its channel and wake its subscribers.
+    /// Publish a message on its channel (without waking anyone: see [`Transport::wake`]).
     fn send(&mut self, msg: &Message) -> Result<(), TransportError>;
+    /// Wake `peer` if it is blocked in [`Transport::wait`]. Senders batch: one wake after a burst of messages,
+    /// and a receiver off the critical path (the optimiser) is woken only every few steps.
+    fn wake(&mut self, peer: Role) -> Result<(), TransportError>;
     /// Take the next received message, if any, without blocking. Abort notices come first.
     fn try_recv(&mut self) -> Result<Option<Message>, TransportError>;
     /// Block until a message may be available or `timeout` elapsed.
