@@ -203,6 +203,33 @@ pub struct PathSection {
     pub end_mm: [f64; 3],
     /// Direction of the tool axis (TCP +z, spindle → tip) in the world; normalised on read.
     pub tool_axis: [f64; 3],
+    /// Largest length of an elementary Hermite section between two nodes (mm). Default 1.
+    #[serde(default)]
+    pub node_spacing_mm: Option<f64>,
+    /// Path acceleration limit of the jerk-limited LSPB profile (m/s²). Default 1.
+    #[serde(default)]
+    pub max_acceleration_m_s2: Option<f64>,
+    /// Path jerk limit of the profile (m/s³). Default 10.
+    #[serde(default)]
+    pub max_jerk_m_s3: Option<f64>,
+}
+
+/// Path compensation settings (mirroring).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CompensationSection {
+    /// Largest number of mirroring iterations (co-simulations after the initial run). Default 6.
+    #[serde(default)]
+    pub max_iterations: Option<usize>,
+    /// Relaxation factor λ of the node update δ ← δ + λ·e. Default 1.
+    #[serde(default)]
+    pub relaxation: Option<f64>,
+    /// Station spacing in s for the accumulated error, Eq. 7 (mm). Default 0.1.
+    #[serde(default)]
+    pub station_spacing_mm: Option<f64>,
+    /// Acceptance threshold of the error (µm), the TX200 repeatability. Default 50.
+    #[serde(default)]
+    pub threshold_um: Option<f64>,
 }
 
 /// A whole job file.
@@ -215,6 +242,9 @@ pub struct Job {
     pub stock: StockSection,
     pub robot: RobotSection,
     pub path: PathSection,
+    /// Optional: path compensation settings.
+    #[serde(default)]
+    pub compensation: Option<CompensationSection>,
 }
 
 fn check(
@@ -429,6 +459,31 @@ impl Job {
                     format!("{v:?}"),
                     "finite numbers",
                 ));
+            }
+        }
+        for (key, v, lo, hi) in [
+            ("path.node_spacing_mm", self.path.node_spacing_mm, 0.01, 100.0),
+            ("path.max_acceleration_m_s2", self.path.max_acceleration_m_s2, 1e-3, 100.0),
+            ("path.max_jerk_m_s3", self.path.max_jerk_m_s3, 1e-2, 1e4),
+        ] {
+            if let Some(v) = v {
+                check(src, key, v, |x| (lo..=hi).contains(&x), &format!("{lo} ≤ value ≤ {hi}"))?;
+            }
+        }
+        if let Some(c) = &self.compensation {
+            if let Some(n) = c.max_iterations {
+                if n > 100 {
+                    return Err(JobError::invalid(src, "compensation.max_iterations", n, "0 ≤ iterations ≤ 100"));
+                }
+            }
+            for (key, v, lo, hi) in [
+                ("compensation.relaxation", c.relaxation, 0.05, 1.5),
+                ("compensation.station_spacing_mm", c.station_spacing_mm, 1e-3, 10.0),
+                ("compensation.threshold_um", c.threshold_um, 0.1, 10_000.0),
+            ] {
+                if let Some(v) = v {
+                    check(src, key, v, |x| (lo..=hi).contains(&x), &format!("{lo} ≤ value ≤ {hi}"))?;
+                }
             }
         }
         let len = norm3(sub3(self.path.end_mm, self.path.start_mm));

@@ -1,10 +1,11 @@
-//! Setpoints of a job: the commanded TCP motion sampled at dt, with the nominal (CAM) position at each step.
-//! Until the trajectory module takes over, the path is the job's straight segment at the constant feed
-//! v_f = f_z·z·N from its start point.
+//! Setpoints of a job: the commanded TCP motion sampled at dt from the trajectory formalism of paper §2.2
+//! (`trajectory` crate: Hermite path through SE(3) nodes, jerk-limited LSPB speed profile in s, Eq. 5), with the
+//! nominal (CAM) position at each step's commanded abscissa — the reference of the error e = nominal − actual.
 
 use ipc_types::job::Job;
 use ipc_types::{Header, Role, Setpoint};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use trajectory::{PathParameters, ProfileLimits, SetpointSample, Trajectory, TrajectoryError};
 
 /// Commanded setpoints and the nominal positions they were derived from.
 #[derive(Debug, Clone)]
@@ -30,35 +31,48 @@ pub fn tool_orientation(axis: &Vector3<f64>, feed_dir: &Vector3<f64>) -> UnitQua
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])))
 }
 
-/// Straight path at constant feed, both ends included.
-pub fn straight_plan(job: &Job) -> Plan {
+/// The job's trajectory: straight pass from `path.start_mm` to `path.end_mm` at v_f = f_z·z·N, from rest to
+/// rest with the jerk-limited profile.
+pub fn job_trajectory(job: &Job) -> Result<Trajectory, TrajectoryError> {
     let (a, b) = job.path_endpoints();
     let (a, b) = (Vector3::from(a), Vector3::from(b));
-    let length = (b - a).norm();
-    let dir = (b - a) / length;
-    let v = job.feed_rate();
-    let dt = job.dt();
-    let q = tool_orientation(&Vector3::from(job.tool_axis()), &dir);
-    let qc = q.coords;
-    let steps = job.straight_steps();
-    let mut setpoints = Vec::with_capacity(steps as usize);
-    let mut nominal = Vec::with_capacity(steps as usize);
-    for n in 0..steps {
-        let t = n as f64 * dt;
-        let s = (v * t).min(length);
-        let p = a + dir * s;
-        let moving = s < length;
-        let vel = if moving { dir * v } else { Vector3::zeros() };
-        setpoints.push(Setpoint {
-            header: Header::new(Role::Optimiser, 0, n, t),
-            position: p.into(),
-            orientation: [qc[0], qc[1], qc[2], qc[3]],
-            linear_velocity: vel.into(),
-            s,
-            feed: if moving { v } else { 0.0 },
-            ..Default::default()
-        });
-        nominal.push(p);
+    let dir = (b - a).normalize();
+    let params = PathParameters {
+        node_spacing: job.path.node_spacing_mm.unwrap_or(1.0) * 1e-3,
+        tool_orientation: tool_orientation(&Vector3::from(job.tool_axis()), &dir),
+        ..Default::default()
+    };
+    let mut limits = ProfileLimits::default();
+    if let Some(a) = job.path.max_acceleration_m_s2 {
+        limits.a_max = a;
     }
-    Plan { setpoints, nominal, dt }
+    if let Some(j) = job.path.max_jerk_m_s3 {
+        limits.j_max = j;
+    }
+    limits.v_max = limits.v_max.max(2.0 * job.feed_rate());
+    Trajectory::straight_line(a, b, job.feed_rate(), &params, limits)
+}
+
+/// Encode one trajectory sample as a setpoint of step `n`.
+pub fn setpoint(n: u64, s: &SetpointSample) -> Setpoint {
+    let q = s.pose.rotation.coords;
+    Setpoint {
+        header: Header::new(Role::Optimiser, 0, n, s.t),
+        position: s.pose.translation.vector.into(),
+        orientation: [q[0], q[1], q[2], q[3]],
+        linear_velocity: s.linear_velocity.into(),
+        angular_velocity: s.angular_velocity.into(),
+        linear_acceleration: s.linear_acceleration.into(),
+        angular_acceleration: s.angular_acceleration.into(),
+        s: s.s,
+        feed: s.s_dot,
+    }
+}
+
+/// Sample a trajectory at dt into a plan.
+pub fn plan_from(traj: &Trajectory, dt: f64) -> Result<Plan, TrajectoryError> {
+    let samples = traj.sample(dt)?;
+    let setpoints = samples.iter().enumerate().map(|(n, s)| setpoint(n as u64, s)).collect();
+    let nominal = samples.iter().map(|s| traj.nominal_position_at(s.s)).collect();
+    Ok(Plan { setpoints, nominal, dt })
 }

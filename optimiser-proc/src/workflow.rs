@@ -9,7 +9,7 @@ use ipc_types::{CosimError, Transport};
 use serde::Serialize;
 
 use crate::cosim::Cosim;
-use crate::plan::{straight_plan, Plan};
+use crate::plan::{job_trajectory, plan_from, Plan};
 use crate::reach::check_reachable;
 use crate::record::{records, run_csv, summarise, write_file, RunSummary};
 
@@ -43,7 +43,8 @@ impl WorkflowError {
 
 /// Plan and validate a job before connecting to anything.
 pub fn prepare(job: &Job, src: &JobSource) -> Result<Plan, JobError> {
-    let plan = straight_plan(job);
+    let traj = job_trajectory(job).map_err(|e| JobError::invalid(src, "path", "(trajectory)", e.to_string()))?;
+    let plan = plan_from(&traj, job.dt()).map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
     check_reachable(job, src, &plan, 50)?;
     Ok(plan)
 }

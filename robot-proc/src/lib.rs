@@ -3,6 +3,7 @@
 //! Knows nothing of IPC; `node` (binary side) adapts it to the co-simulation contract.
 
 pub mod error;
+pub mod gravity;
 pub mod flexible;
 pub mod kinematics;
 pub mod node;

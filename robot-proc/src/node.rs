@@ -208,14 +208,12 @@ pub fn run_standalone(
     Ok(out)
 }
 
-/// The flexible TX200 placed as the job says.
-fn flexible_from_job(
-    _kin: Kinematics,
-    _q_ref: [f64; 6],
-) -> Result<Box<dyn RobotSimulator>, RobotError> {
-    Err(RobotError::InvalidParameter {
-        name: "robot model".into(),
-        value: "flexible".into(),
-        reason: "the flexible model is not wired to the job placement yet; use rigid".into(),
-    })
+/// The flexible TX200 (bundled model file `models/tx200.toml`) placed as the job says.
+fn flexible_from_job(kin: Kinematics, q_ref: [f64; 6]) -> Result<Box<dyn RobotSimulator>, RobotError> {
+    let mut m = crate::flexible::FlexibleModel::tx200_default()?;
+    m.world_from_base = *kin.world_from_base();
+    m.flange_from_tcp = *kin.flange_from_tcp();
+    m.home = nalgebra::Vector6::from(q_ref);
+    let robot = crate::flexible::FlexibleRobot::new(m, crate::flexible::IntegratorParams::default())?;
+    Ok(Box::new(crate::gravity::GravityCalibrated::new(Box::new(robot))))
 }

@@ -1,0 +1,128 @@
+//! Offline path compensation by iterative mirroring (the "path modification" step of the paper's Fig. 1;
+//! its ref. [24], the modified mirroring approach).
+//!
+//! After a co-simulation, the error at each path node H_i is read from the run: e_i = e(s_i), the error
+//! e = nominal − actual of the step whose commanded abscissa passes s_i (linear interpolation in s over the
+//! samples where s increases). Each node's POSITION is then moved against the deflection:
+//!
+//! ```text
+//!     δ_i ← δ_i + λ · e_i          (commanded node = nominal node + δ_i; orientation unchanged)
+//! ```
+//!
+//! so that, if the robot's deviation at a node does not change when the command moves a little (quasi-static,
+//! linear stiffness), one iteration with λ = 1 cancels the steady-state error and later iterations remove the
+//! remaining part geometrically. The path parameterisation is unchanged: s stays the nominal abscissa, so the
+//! speed profile, overlays and error reference are untouched (see `trajectory::Path::set_node_displacements`).
+//! The loop stops after `max_iterations` or as soon as the accumulated error (Eq. 7) stops improving; the best
+//! iterate is kept.
+
+use nalgebra::Vector3;
+use trajectory::{Trajectory, TrajectoryError};
+
+use crate::record::StepRecord;
+
+/// Mirroring settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompensationParams {
+    /// Largest number of mirroring iterations (co-simulations after the reference run). Default 6.
+    pub max_iterations: usize,
+    /// Relaxation factor λ (–), 0 < λ ≤ 1.5. Default 1.
+    pub relaxation: f64,
+    /// Relative improvement of the accumulated error below which the loop stops (–). Default 0.01.
+    pub min_improvement: f64,
+}
+
+impl Default for CompensationParams {
+    fn default() -> Self {
+        Self { max_iterations: 6, relaxation: 1.0, min_improvement: 0.01 }
+    }
+}
+
+/// Error vector of a run interpolated at abscissae `s_nodes` (m). Only samples where s strictly increases are
+/// used (the standstill at the ends carries no information on the path); nodes outside the covered range take
+/// the nearest sample's error.
+pub fn errors_at(s_nodes: &[f64], recs: &[StepRecord]) -> Vec<Vector3<f64>> {
+    let mut s = Vec::with_capacity(recs.len());
+    let mut e = Vec::with_capacity(recs.len());
+    for r in recs {
+        if s.last().is_none_or(|last: &f64| r.s > *last) {
+            s.push(r.s);
+            e.push(r.error());
+        }
+    }
+    if s.is_empty() {
+        return vec![Vector3::zeros(); s_nodes.len()];
+    }
+    s_nodes
+        .iter()
+        .map(|&x| {
+            let k = s.partition_point(|v| *v < x);
+            if k == 0 {
+                e[0]
+            } else if k >= s.len() {
+                e[s.len() - 1]
+            } else {
+                let w = (x - s[k - 1]) / (s[k] - s[k - 1]);
+                e[k - 1] * (1.0 - w) + e[k] * w
+            }
+        })
+        .collect()
+}
+
+/// One mirroring update of the trajectory's path from a run's records.
+pub fn mirror(traj: &mut Trajectory, recs: &[StepRecord], relaxation: f64) -> Result<(), TrajectoryError> {
+    let errs = errors_at(traj.path.node_abscissae(), recs);
+    let d: Vec<Vector3<f64>> =
+        traj.path.node_displacements().iter().zip(&errs).map(|(d, e)| d + e * relaxation).collect();
+    traj.path.set_node_displacements(&d)
+}
+
+/// Mirroring restricted to nodes inside the sections `[s_a, s_b]` (feedrate stage: re-compensation where the
+/// speed changed, the rest of the path keeps its compensation).
+pub fn mirror_in(
+    traj: &mut Trajectory,
+    recs: &[StepRecord],
+    relaxation: f64,
+    sections: &[(f64, f64)],
+) -> Result<(), TrajectoryError> {
+    let errs = errors_at(traj.path.node_abscissae(), recs);
+    let s_nodes: Vec<f64> = traj.path.node_abscissae().to_vec();
+    let d: Vec<Vector3<f64>> = traj
+        .path
+        .node_displacements()
+        .iter()
+        .zip(&errs)
+        .zip(&s_nodes)
+        .map(|((d, e), s)| if sections.iter().any(|(a, b)| s >= a && s <= b) { d + e * relaxation } else { *d })
+        .collect();
+    traj.path.set_node_displacements(&d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(s: f64, err_y: f64) -> StepRecord {
+        StepRecord {
+            t: 0.0,
+            s,
+            feed: 0.0,
+            nominal: Vector3::new(s, err_y, 0.0),
+            commanded: Vector3::zeros(),
+            actual: Vector3::new(s, 0.0, 0.0),
+            force: Vector3::zeros(),
+            in_cut: false,
+            max_chip: 0.0,
+            removed_volume: 0.0,
+        }
+    }
+
+    #[test]
+    fn interpolation_in_s_skips_standstill() {
+        // Standstill at s = 0 with a large error first: ignored after the first sample.
+        let recs = vec![rec(0.0, 1.0), rec(0.0, 5.0), rec(1.0, 3.0), rec(2.0, 5.0), rec(2.0, 9.0)];
+        let e = errors_at(&[-1.0, 0.5, 1.5, 2.0, 3.0], &recs);
+        let y: Vec<f64> = e.iter().map(|v| v.y).collect();
+        assert_eq!(y, vec![1.0, 2.0, 4.0, 5.0, 5.0]);
+    }
+}
