@@ -39,9 +39,12 @@ pub enum Command {
         /// Busy-poll time before blocking on the wake event (µs); the optimiser is off the critical path.
         #[arg(long, default_value_t = 0)]
         spin_us: u64,
-        /// No progress bar.
+        /// No progress output.
         #[arg(long)]
         quiet: bool,
+        /// Last stage to run: initial, compensated or optimised.
+        #[arg(long, default_value = "optimised")]
+        until: String,
     },
     /// Validate a job (schema, ranges, reachability) without running anything.
     Check {

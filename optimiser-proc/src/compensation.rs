@@ -6,8 +6,13 @@
 //! samples where s increases). Each node's POSITION is then moved against the deflection:
 //!
 //! ```text
-//!     δ_i ← δ_i + λ · e_i          (commanded node = nominal node + δ_i; orientation unchanged)
+//!     δ_i ← δ_i + λ · ē_i          (commanded node = nominal node + δ_i; orientation unchanged)
 //! ```
+//!
+//! where ē_i is e_i averaged over a short window in s (`smoothing`): the update targets the steady-state error;
+//! the vibration of the robot's lightly damped low modes (10–40 Hz) cannot be cancelled by moving nodes and
+//! would only be re-excited. Only nodes within `cut_margin` of the cutting interval move (the metrics are taken
+//! over the cut, and in the air the error is vibration only).
 //!
 //! so that, if the robot's deviation at a node does not change when the command moves a little (quasi-static,
 //! linear stiffness), one iteration with λ = 1 cancels the steady-state error and later iterations remove the
@@ -30,11 +35,18 @@ pub struct CompensationParams {
     pub relaxation: f64,
     /// Relative improvement of the accumulated error below which the loop stops (–). Default 0.01.
     pub min_improvement: f64,
+    /// Width of the centred moving average applied in s to the node errors before the update (m). It keeps the
+    /// quasi-static (steady-state) part and filters the vibration of the lightly damped low modes, which a
+    /// position update cannot cancel and would only re-excite. Default 2e-3 (≈ 0.05 s at 37.5 mm/s).
+    pub smoothing: f64,
+    /// Nodes farther than this from the cutting interval (in s) are left alone (m): in the air the error is only
+    /// vibration. Default 1e-3.
+    pub cut_margin: f64,
 }
 
 impl Default for CompensationParams {
     fn default() -> Self {
-        Self { max_iterations: 6, relaxation: 1.0, min_improvement: 0.01 }
+        Self { max_iterations: 6, relaxation: 1.0, min_improvement: 0.01, smoothing: 2e-3, cut_margin: 1e-3 }
     }
 }
 
@@ -69,12 +81,43 @@ pub fn errors_at(s_nodes: &[f64], recs: &[StepRecord]) -> Vec<Vector3<f64>> {
         .collect()
 }
 
-/// One mirroring update of the trajectory's path from a run's records.
-pub fn mirror(traj: &mut Trajectory, recs: &[StepRecord], relaxation: f64) -> Result<(), TrajectoryError> {
-    let errs = errors_at(traj.path.node_abscissae(), recs);
-    let d: Vec<Vector3<f64>> =
-        traj.path.node_displacements().iter().zip(&errs).map(|(d, e)| d + e * relaxation).collect();
-    traj.path.set_node_displacements(&d)
+/// Centred moving average of node values over `width` in s (nodes are evenly spaced or nearly so; the window
+/// shrinks symmetrically at the path ends).
+pub fn smooth_in_s(s_nodes: &[f64], v: &[Vector3<f64>], width: f64) -> Vec<Vector3<f64>> {
+    if width <= 0.0 {
+        return v.to_vec();
+    }
+    let n = s_nodes.len();
+    (0..n)
+        .map(|i| {
+            let half = (width / 2.0).min(s_nodes[i] - s_nodes[0]).min(s_nodes[n - 1] - s_nodes[i]);
+            let (mut sum, mut k) = (Vector3::zeros(), 0.0);
+            for j in 0..n {
+                if (s_nodes[j] - s_nodes[i]).abs() <= half + 1e-12 {
+                    sum += v[j];
+                    k += 1.0;
+                }
+            }
+            sum / k
+        })
+        .collect()
+}
+
+/// One mirroring update of the trajectory's path from a run's records: δ_i ← δ_i + λ·ē_i for the nodes within
+/// `cut_margin` of the cutting interval, ē the node error smoothed over `smoothing` in s.
+pub fn mirror(traj: &mut Trajectory, recs: &[StepRecord], p: &CompensationParams) -> Result<(), TrajectoryError> {
+    let range = cut_range(recs).map(|(a, b)| (a - p.cut_margin, b + p.cut_margin));
+    match range {
+        Some(r) => mirror_in(traj, recs, p, &[r]),
+        None => Ok(()),
+    }
+}
+
+/// s-range of the cutting interval of a run.
+pub fn cut_range(recs: &[StepRecord]) -> Option<(f64, f64)> {
+    let a = recs.iter().position(|r| r.in_cut)?;
+    let b = recs.iter().rposition(|r| r.in_cut)?;
+    Some((recs[a].s, recs[b].s))
 }
 
 /// Mirroring restricted to nodes inside the sections `[s_a, s_b]` (feedrate stage: re-compensation where the
@@ -82,11 +125,12 @@ pub fn mirror(traj: &mut Trajectory, recs: &[StepRecord], relaxation: f64) -> Re
 pub fn mirror_in(
     traj: &mut Trajectory,
     recs: &[StepRecord],
-    relaxation: f64,
+    p: &CompensationParams,
     sections: &[(f64, f64)],
 ) -> Result<(), TrajectoryError> {
-    let errs = errors_at(traj.path.node_abscissae(), recs);
+    let relaxation = p.relaxation;
     let s_nodes: Vec<f64> = traj.path.node_abscissae().to_vec();
+    let errs = smooth_in_s(&s_nodes, &errors_at(&s_nodes, recs), p.smoothing);
     let d: Vec<Vector3<f64>> = traj
         .path
         .node_displacements()

@@ -11,7 +11,8 @@ use ipc_types::job::Job;
 use ipc_types::process::{abort_peers, init_tracing, interrupt_flag, print_error};
 use ipc_types::{exit_code, iox::IoxTransport, CosimError, Endpoint, Role, WaitConfig};
 use optimiser_proc::record::write_file;
-use optimiser_proc::workflow::{prepare, run_single, summary_table, WorkflowError};
+use optimiser_proc::stages::{prepare_trajectory, stages_table, StageError, Summary, Workflow, WorkflowParams};
+use optimiser_proc::workflow::prepare;
 use optimiser_proc::Cosim;
 
 use cli::{Cli, Command};
@@ -32,19 +33,21 @@ fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
 
 fn real_main(cli: Cli) -> i32 {
     match cli.command {
-        Command::Check { job } => match Job::load(&job).and_then(|(j, src)| prepare(&j, &src).map(|p| (j, p))) {
-            Ok((j, plan)) => {
-                println!(
-                    "{}: ok ({} steps of {} s, feed {:.2} mm/s, reachable)",
-                    job.display(),
-                    plan.setpoints.len(),
-                    j.dt(),
-                    j.feed_rate() * 1e3
-                );
-                exit_code::OK
+        Command::Check { job } => {
+            match Job::load(&job).and_then(|(j, src)| prepare(&j, &src).map(|p| (j, p))) {
+                Ok((j, plan)) => {
+                    println!(
+                        "{}: ok ({} steps of {} s, feed {:.2} mm/s, reachable)",
+                        job.display(),
+                        plan.setpoints.len(),
+                        j.dt(),
+                        j.feed_rate() * 1e3
+                    );
+                    exit_code::OK
+                }
+                Err(e) => fail(None, exit_code::BAD_INPUT, &e),
             }
-            Err(e) => fail(None, exit_code::BAD_INPUT, &e),
-        },
+        }
         Command::Setpoints { job, out } => {
             let plan = match Job::load(&job).and_then(|(j, src)| prepare(&j, &src)) {
                 Ok(p) => p,
@@ -64,7 +67,16 @@ fn real_main(cli: Cli) -> i32 {
                 }
             }
         }
-        Command::Run { job, prefix, out, deadline_s, startup_s, spin_us, quiet } => {
+        Command::Run {
+            job,
+            prefix,
+            out,
+            deadline_s,
+            startup_s,
+            spin_us,
+            quiet,
+            until,
+        } => {
             if let Err(e) = ipc_types::names::validate_prefix(&prefix) {
                 eprintln!("optimiser-proc: error: {e}");
                 return exit_code::BAD_INPUT;
@@ -82,8 +94,13 @@ fn real_main(cli: Cli) -> i32 {
                     return exit_code::RUN_FAILED;
                 }
             };
+            let stages = ["initial", "compensated", "optimised"];
+            let Some(last) = stages.iter().position(|s| *s == until) else {
+                eprintln!("optimiser-proc: error: --until {until:?}: allowed initial, compensated, optimised");
+                return exit_code::BAD_INPUT;
+            };
             let job_file = job.display().to_string();
-            let (job, plan) = match Job::load(&job).and_then(|(j, src)| prepare(&j, &src).map(|p| (j, p))) {
+            let (job, traj) = match Job::load(&job).and_then(|(j, src)| prepare_trajectory(&j, &src).map(|p| (j, p.0))) {
                 Ok(x) => x,
                 Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
             };
@@ -107,21 +124,13 @@ fn real_main(cli: Cli) -> i32 {
                     return code;
                 }
             };
-            let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(plan.setpoints.len() as u64) };
-            bar.set_style(
-                ProgressStyle::with_template("{msg:12} [{bar:40}] {pos}/{len} steps ({per_sec}, eta {eta})")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            bar.set_message("initial");
-            let result = run_single(&mut cosim, &job_file, &job, &plan, &out, |n| {
-                if n % 256 == 0 {
-                    bar.set_position(n);
-                }
-            });
-            bar.finish_and_clear();
+            let mut params = WorkflowParams::from_job(&job);
+            params.compensate = last >= 1;
+            params.optimise = last >= 2;
+            let result = run_stages(&mut cosim, &job_file, &job, &traj, &out, params, quiet);
             match result {
                 Ok(summary) => {
-                    print!("{}", summary_table(&summary));
+                    print!("{}", stages_table(&summary));
                     println!("results in {}", out.display());
                     match cosim.shutdown() {
                         Ok(()) => exit_code::OK,
@@ -131,12 +140,57 @@ fn real_main(cli: Cli) -> i32 {
                 Err(e) => {
                     let code = e.exit_code();
                     print_error("optimiser-proc", &e);
-                    if !matches!(e, WorkflowError::Cosim(CosimError::PeerAborted { .. })) {
-                        cosim.endpoint().send_abort(code, &format!("optimiser: {e}"));
+                    if !matches!(e, StageError::Cosim(CosimError::PeerAborted { .. })) {
+                        cosim
+                            .endpoint()
+                            .send_abort(code, &format!("optimiser: {e}"));
                     }
                     code
                 }
             }
         }
     }
+}
+
+/// The stages up to `params`' last one, with progress lines on stderr.
+fn run_stages<T: ipc_types::Transport>(
+    cosim: &mut Cosim<T>,
+    job_file: &str,
+    job: &Job,
+    traj: &trajectory::Trajectory,
+    out: &std::path::Path,
+    params: WorkflowParams,
+    quiet: bool,
+) -> Result<Summary, StageError> {
+    let mut wf = Workflow::new(cosim, job_file, job, out, params);
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+    bar.enable_steady_tick(Duration::from_millis(200));
+    wf.on_run = Box::new(move |r| {
+        if quiet {
+            return;
+        }
+        eprintln!("{}", format_args!(
+            "{:<12} #{:<3} cord {:8.1} µm  accumulated {:10.5} mm²  below threshold {:5.1} %  ({:.1} s)",
+            r.stage,
+            r.iteration,
+            r.cord_error_um,
+            r.accumulated_error_mm2,
+            r.share_below_threshold * 100.0,
+            r.wall_s
+        ));
+    });
+    bar.set_message("initial run");
+    let initial = wf.initial(traj)?;
+    let mut shown = vec![("initial", initial.clone())];
+    if params.compensate {
+        bar.set_message("path compensation (mirroring)");
+        let comp = wf.compensated(&initial)?;
+        shown.push(("compensated", comp));
+    }
+    bar.finish_and_clear();
+    let refs: Vec<(&str, &optimiser_proc::stages::Simulated)> = shown.iter().map(|(n, s)| (*n, s)).collect();
+    wf.plot(&refs)?;
+    wf.write_summary()?;
+    Ok(wf.summary.clone())
 }

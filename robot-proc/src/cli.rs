@@ -27,7 +27,7 @@ pub enum Command {
         /// Service prefix of the process set.
         #[arg(long)]
         prefix: String,
-        /// Robot model: flexible or rigid (default: the job's robot.model, else rigid).
+        /// Robot model: flexible or rigid (default: the job's robot.model, else flexible).
         #[arg(long)]
         model: Option<String>,
         /// Deadline for a peer's message during a run (s).

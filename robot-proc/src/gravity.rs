@@ -27,7 +27,12 @@ pub struct GravityCalibrated {
 impl GravityCalibrated {
     /// Wrap a model.
     pub fn new(inner: Box<dyn RobotSimulator>) -> Self {
-        Self { inner, offset: Vector3::zeros(), rotation: UnitQuaternion::identity(), iterations: 3 }
+        Self {
+            inner,
+            offset: Vector3::zeros(),
+            rotation: UnitQuaternion::identity(),
+            iterations: 3,
+        }
     }
 
     /// The translation correction found at start (m, world).

@@ -3,8 +3,8 @@
 //! Knows nothing of IPC; `node` (binary side) adapts it to the co-simulation contract.
 
 pub mod error;
-pub mod gravity;
 pub mod flexible;
+pub mod gravity;
 pub mod kinematics;
 pub mod node;
 pub mod rigid;

@@ -29,7 +29,13 @@ fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
 
 fn real_main(cli: Cli) -> i32 {
     match cli.command {
-        Command::Run { job, prefix, model, deadline_s, spin_us } => {
+        Command::Run {
+            job,
+            prefix,
+            model,
+            deadline_s,
+            spin_us,
+        } => {
             if let Err(e) = ipc_types::names::validate_prefix(&prefix) {
                 eprintln!("robot-proc: error: {e}");
                 return exit_code::BAD_INPUT;
@@ -49,7 +55,9 @@ fn real_main(cli: Cli) -> i32 {
                 Ok(j) => j,
                 Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
             };
-            let name = model.or(job.robot.model.clone()).unwrap_or_else(|| "rigid".into());
+            let name = model
+                .or(job.robot.model.clone())
+                .unwrap_or_else(|| robot_proc::node::DEFAULT_MODEL.into());
             let robot = match model_from_job(&job, &name) {
                 Ok(m) => m,
                 Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
@@ -75,14 +83,23 @@ fn real_main(cli: Cli) -> i32 {
                     };
                     print_error("robot-proc", &e);
                     // Peers that aborted already know; tell the others.
-                    if !matches!(e, NodeError::Cosim(ipc_types::CosimError::PeerAborted { .. })) {
+                    if !matches!(
+                        e,
+                        NodeError::Cosim(ipc_types::CosimError::PeerAborted { .. })
+                    ) {
                         ep.send_abort(code, &format!("robot: {e}"));
                     }
                     code
                 }
             }
         }
-        Command::Standalone { job, setpoints, forces, out, model } => {
+        Command::Standalone {
+            job,
+            setpoints,
+            forces,
+            out,
+            model,
+        } => {
             let (job, _) = match Job::load(&job) {
                 Ok(j) => j,
                 Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
@@ -95,13 +112,16 @@ fn real_main(cli: Cli) -> i32 {
                     return exit_code::BAD_INPUT;
                 }
             };
-            let sps = match ipc_types::csv::read_setpoints(&setpoints.display().to_string(), &sp_text) {
-                Ok(s) => s,
-                Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
-            };
+            let sps =
+                match ipc_types::csv::read_setpoints(&setpoints.display().to_string(), &sp_text) {
+                    Ok(s) => s,
+                    Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+                };
             let fs = match &forces {
                 None => Vec::new(),
-                Some(p) => match read(p).map(|t| ipc_types::csv::read_forces(&p.display().to_string(), &t)) {
+                Some(p) => match read(p)
+                    .map(|t| ipc_types::csv::read_forces(&p.display().to_string(), &t))
+                {
                     Ok(Ok(f)) => f,
                     Ok(Err(e)) => return fail(None, exit_code::BAD_INPUT, &e),
                     Err(e) => {
@@ -110,7 +130,9 @@ fn real_main(cli: Cli) -> i32 {
                     }
                 },
             };
-            let name = model.or(job.robot.model.clone()).unwrap_or_else(|| "rigid".into());
+            let name = model
+                .or(job.robot.model.clone())
+                .unwrap_or_else(|| robot_proc::node::DEFAULT_MODEL.into());
             let mut robot = match model_from_job(&job, &name) {
                 Ok(m) => m,
                 Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
@@ -134,7 +156,10 @@ fn real_main(cli: Cli) -> i32 {
         Command::Cleanup { prefix } => match ipc_types::iox::cleanup_dead_nodes(&prefix) {
             Ok(n) => {
                 let files = ipc_types::iox::remove_domain_files_if_unused(&prefix);
-                println!("cleaned {n} dead node(s), removed {} domain file(s)", files.len());
+                println!(
+                    "cleaned {n} dead node(s), removed {} domain file(s)",
+                    files.len()
+                );
                 exit_code::OK
             }
             Err(e) => fail(None, exit_code::BAD_INPUT, &e),

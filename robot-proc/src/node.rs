@@ -28,6 +28,9 @@ pub enum NodeError {
 /// Robot models selectable from the CLI / job file.
 pub const MODELS: [&str; 2] = ["flexible", "rigid"];
 
+/// Model used when neither the CLI nor the job names one.
+pub const DEFAULT_MODEL: &str = "flexible";
+
 /// Convert a message position/orientation pair to an isometry (the quaternion is re-normalised).
 pub fn isometry(position: &[f64; 3], orientation: &[f64; 4]) -> Isometry3<f64> {
     let q = Quaternion::new(
@@ -209,11 +212,17 @@ pub fn run_standalone(
 }
 
 /// The flexible TX200 (bundled model file `models/tx200.toml`) placed as the job says.
-fn flexible_from_job(kin: Kinematics, q_ref: [f64; 6]) -> Result<Box<dyn RobotSimulator>, RobotError> {
+fn flexible_from_job(
+    kin: Kinematics,
+    q_ref: [f64; 6],
+) -> Result<Box<dyn RobotSimulator>, RobotError> {
     let mut m = crate::flexible::FlexibleModel::tx200_default()?;
     m.world_from_base = *kin.world_from_base();
     m.flange_from_tcp = *kin.flange_from_tcp();
     m.home = nalgebra::Vector6::from(q_ref);
-    let robot = crate::flexible::FlexibleRobot::new(m, crate::flexible::IntegratorParams::default())?;
-    Ok(Box::new(crate::gravity::GravityCalibrated::new(Box::new(robot))))
+    let robot =
+        crate::flexible::FlexibleRobot::new(m, crate::flexible::IntegratorParams::default())?;
+    Ok(Box::new(crate::gravity::GravityCalibrated::new(Box::new(
+        robot,
+    ))))
 }

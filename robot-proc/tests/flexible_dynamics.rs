@@ -5,7 +5,8 @@
 
 use nalgebra::{Isometry3, Vector3, Vector6};
 use robot_proc::flexible::dynamics::{
-    compute_tcp_jacobian, crba, forward_kinematics, forward_pass, gravity_energy, kinetic_energy, rnea, tcp_pose,
+    compute_tcp_jacobian, crba, forward_kinematics, forward_pass, gravity_energy, kinetic_energy,
+    rnea, tcp_pose,
 };
 use robot_proc::flexible::model::{ChainMatrix, ChainVector, FreeMatrix, N_CHAIN};
 use robot_proc::flexible::{FlexibleData, FlexibleModel};
@@ -15,14 +16,21 @@ use robot_proc::Wrench;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
     /// Chain vector: actuated entries scaled by `act`, free ones by `free`.
     fn chain(&mut self, model: &FlexibleModel, act: f64, free: f64) -> ChainVector {
         let mut v = ChainVector::zeros();
         for j in 0..N_CHAIN {
-            let s = if model.act_index.contains(&j) { act } else { free };
+            let s = if model.act_index.contains(&j) {
+                act
+            } else {
+                free
+            };
             v[j] = s * self.next();
         }
         v
@@ -64,7 +72,10 @@ fn crba_times_acceleration_plus_bias_equals_rnea() {
     let m = model();
     let mut d = FlexibleData::new(&m);
     let mut rng = Lcg(2);
-    let w = Wrench { force: Vector3::new(120.0, -80.0, 40.0), moment: Vector3::new(3.0, -2.0, 1.0) };
+    let w = Wrench {
+        force: Vector3::new(120.0, -80.0, 40.0),
+        moment: Vector3::new(3.0, -2.0, 1.0),
+    };
     for _ in 0..5 {
         let q = rng.chain(&m, 2.0, 0.05);
         let qd = rng.chain(&m, 1.5, 0.5);
@@ -137,7 +148,10 @@ fn rnea_equals_lagrange_equations_from_finite_differences() {
     rnea(&m, &mut d, &Wrench::default(), true);
     let err = (d.tau - tau_lagrange).amax();
     let scale = d.tau.amax();
-    assert!(err < 1e-6 * scale, "RNEA − Lagrange = {err} (scale {scale})");
+    assert!(
+        err < 1e-6 * scale,
+        "RNEA − Lagrange = {err} (scale {scale})"
+    );
 }
 
 #[test]
@@ -179,7 +193,10 @@ fn jacobian_transpose_wrench_equals_rnea_external_force() {
     d.q = rng.chain(&m, 1.5, 0.05);
     d.qd = rng.chain(&m, 1.0, 0.3);
     d.qdd = rng.chain(&m, 3.0, 10.0);
-    let w = Wrench { force: Vector3::new(150.0, -60.0, 90.0), moment: Vector3::new(4.0, 7.0, -3.0) };
+    let w = Wrench {
+        force: Vector3::new(150.0, -60.0, 90.0),
+        moment: Vector3::new(4.0, 7.0, -3.0),
+    };
     rnea(&m, &mut d, &Wrench::default(), true);
     let t0 = d.tau;
     rnea(&m, &mut d, &w, true);
@@ -213,8 +230,58 @@ fn undeformed_fk_matches_data_sheet_check_values() {
         forward_kinematics(&m, &mut d);
         let flange: Isometry3<f64> = tcp_pose(&m, &d) * tcp_from_flange;
         let e = flange.translation.vector - Vector3::from(p);
-        assert!(e.amax() < 1e-4, "{qdeg:?}: flange {:?}", flange.translation.vector);
+        assert!(
+            e.amax() < 1e-4,
+            "{qdeg:?}: flange {:?}",
+            flange.translation.vector
+        );
     }
     let z = (tcp_pose(&m, &d) * tcp_from_flange).rotation * Vector3::z();
-    assert!((z - Vector3::new(0.0, 0.0, -1.0)).amax() < 1e-12, "flange z {z:?}");
+    assert!(
+        (z - Vector3::new(0.0, 0.0, -1.0)).amax() < 1e-12,
+        "flange z {z:?}"
+    );
+}
+
+#[test]
+fn rotation_error_is_accurate_for_small_angles() {
+    use robot_proc::flexible::dynamics::rotation_error;
+    for angle in [1e-12, 3e-9, 1e-6, 0.3, 1.2] {
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8));
+        let b = nalgebra::Rotation3::from_euler_angles(0.4, -0.2, 1.1);
+        let a = nalgebra::Rotation3::from_axis_angle(&axis, angle) * b;
+        let e = rotation_error(a.matrix(), b.matrix());
+        let err = (e - axis.into_inner() * angle).amax();
+        assert!(err < 1e-15 + 1e-12 * angle, "angle {angle}: error {err}");
+    }
+}
+
+#[test]
+fn rigid_ik_round_trip_on_random_reachable_poses() {
+    use robot_proc::flexible::robot::RigidIk;
+    let m = model();
+    let mut d = FlexibleData::new(&m);
+    let ik = RigidIk::new(&m);
+    let mut rng = Lcg(7);
+    let centre = [0.0, 45.0, 90.0, 0.0, 45.0, 0.0].map(f64::to_radians);
+    for _ in 0..50 {
+        let q = Vector6::from_fn(|k, _| centre[k] + 0.4 * rng.next());
+        d.q = ChainVector::zeros();
+        for k in 0..6 {
+            d.q[m.act_index[k]] = q[k];
+        }
+        forward_kinematics(&m, &mut d);
+        let pose = tcp_pose(&m, &d);
+        let q_ref = q + Vector6::from_fn(|_, _| 0.05 * rng.next());
+        let sol = ik.solve(&m, &mut d, &pose, &q_ref).unwrap();
+        forward_kinematics(&m, &mut d);
+        let back = tcp_pose(&m, &d);
+        let e = (back.translation.vector - pose.translation.vector).amax();
+        assert!(e < 1e-9, "position error {e}");
+        assert!(
+            (sol - q).amax() < 1e-8,
+            "joint error {:e}",
+            (sol - q).amax()
+        );
+    }
 }

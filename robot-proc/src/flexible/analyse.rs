@@ -103,24 +103,46 @@ fn arr66(m: &Matrix6<f64>) -> [[f64; 6]; 6] {
 }
 
 fn singular(what: &str) -> RobotError {
-    RobotError::Singular { pose: "analysis configuration".into(), reason: format!("{what} is not invertible") }
+    RobotError::Singular {
+        pose: "analysis configuration".into(),
+        reason: format!("{what} is not invertible"),
+    }
 }
 
 /// Linearise about the static equilibrium under gravity at actuated angles `q` (rad).
-pub fn linearise(model: &FlexibleModel, data: &mut FlexibleData, q: &Vector6<f64>) -> Result<Linearisation, RobotError> {
+pub fn linearise(
+    model: &FlexibleModel,
+    data: &mut FlexibleData,
+    q: &Vector6<f64>,
+) -> Result<Linearisation, RobotError> {
     let act = ActuatedMotion::at_rest(*q);
     let w0 = Wrench::default();
     let x_eq = static_equilibrium(model, data, &act, &w0, &FreeVector::zeros(), 1e-14, 50)?;
     let kt = static_tangent(model, data, &act, &x_eq, &w0);
     let kt = (kt + kt.transpose()) * 0.5;
     let z = FreeVector::zeros();
-    set_state(model, data, q, &Vector6::zeros(), &Vector6::zeros(), &x_eq, &z, &z);
+    set_state(
+        model,
+        data,
+        q,
+        &Vector6::zeros(),
+        &Vector6::zeros(),
+        &x_eq,
+        &z,
+        &z,
+    );
     forward_kinematics(model, data);
     crba(model, data);
     compute_tcp_jacobian(model, data);
     let mass = free_mass(model, data);
-    let jacobian = SMatrix::<f64, 6, N_FREE>::from_fn(|r, c| data.jacobian[(r, model.free_index[c])]);
-    Ok(Linearisation { x_eq, stiffness: kt, mass, jacobian })
+    let jacobian =
+        SMatrix::<f64, 6, N_FREE>::from_fn(|r, c| data.jacobian[(r, model.free_index[c])]);
+    Ok(Linearisation {
+        x_eq,
+        stiffness: kt,
+        mass,
+        jacobian,
+    })
 }
 
 impl Linearisation {
@@ -157,16 +179,51 @@ impl Linearisation {
     }
 }
 
+/// Analyse the model at the TCP pose `world_from_tcp` (undeformed chain), joints by the IK nearest `q_ref` (rad).
+pub fn analyse_pose(
+    model: &FlexibleModel,
+    world_from_tcp: &nalgebra::Isometry3<f64>,
+    q_ref: &[f64; 6],
+    wrench: Option<&Wrench>,
+) -> Result<FlexibleAnalysis, RobotError> {
+    let mut data = FlexibleData::new(model);
+    let ik = super::robot::RigidIk::new(model);
+    let q = ik.solve(model, &mut data, world_from_tcp, &Vector6::from(*q_ref))?;
+    analyse(model, &[q[0], q[1], q[2], q[3], q[4], q[5]], wrench)
+}
+
 /// Analyse the model at actuated angles `q` (rad); `wrench` (optional) gives the static deflection.
-pub fn analyse(model: &FlexibleModel, q: &[f64; 6], wrench: Option<&Wrench>) -> Result<FlexibleAnalysis, RobotError> {
+pub fn analyse(
+    model: &FlexibleModel,
+    q: &[f64; 6],
+    wrench: Option<&Wrench>,
+) -> Result<FlexibleAnalysis, RobotError> {
     let qv = Vector6::from(*q);
     let mut data = FlexibleData::new(model);
     let lin = linearise(model, &mut data, &qv)?;
     let z = FreeVector::zeros();
-    set_state(model, &mut data, &qv, &Vector6::zeros(), &Vector6::zeros(), &lin.x_eq, &z, &z);
+    set_state(
+        model,
+        &mut data,
+        &qv,
+        &Vector6::zeros(),
+        &Vector6::zeros(),
+        &lin.x_eq,
+        &z,
+        &z,
+    );
     forward_kinematics(model, &mut data);
     let pose = tcp_pose(model, &data);
-    set_state(model, &mut data, &qv, &Vector6::zeros(), &Vector6::zeros(), &z, &z, &z);
+    set_state(
+        model,
+        &mut data,
+        &qv,
+        &Vector6::zeros(),
+        &Vector6::zeros(),
+        &z,
+        &z,
+        &z,
+    );
     forward_kinematics(model, &mut data);
     let rigid = tcp_pose(model, &data);
     let c = lin.compliance()?;
@@ -185,7 +242,11 @@ pub fn analyse(model: &FlexibleModel, q: &[f64; 6], wrench: Option<&Wrench>) -> 
                 best = i;
             }
         }
-        let zeta = if w[m] > 0.0 { p.dot(&(model.damping * p)) / (2.0 * w[m] * p.dot(&(lin.mass * p))) } else { 0.0 };
+        let zeta = if w[m] > 0.0 {
+            p.dot(&(model.damping * p)) / (2.0 * w[m] * p.dot(&(lin.mass * p)))
+        } else {
+            0.0
+        };
         modes.push(Mode {
             frequency_hz: w[m] / std::f64::consts::TAU,
             damping_ratio: zeta,
@@ -198,7 +259,16 @@ pub fn analyse(model: &FlexibleModel, q: &[f64; 6], wrench: Option<&Wrench>) -> 
             let d = lin.deflection(wr)?;
             let act = ActuatedMotion::at_rest(qv);
             let xw = static_equilibrium(model, &mut data, &act, wr, &lin.x_eq, 1e-14, 50)?;
-            set_state(model, &mut data, &qv, &Vector6::zeros(), &Vector6::zeros(), &xw, &z, &z);
+            set_state(
+                model,
+                &mut data,
+                &qv,
+                &Vector6::zeros(),
+                &Vector6::zeros(),
+                &xw,
+                &z,
+                &z,
+            );
             forward_kinematics(model, &mut data);
             let pw = tcp_pose(model, &data);
             Some(Deflection {
@@ -215,7 +285,11 @@ pub fn analyse(model: &FlexibleModel, q: &[f64; 6], wrench: Option<&Wrench>) -> 
     Ok(FlexibleAnalysis {
         joint_deg: q.map(f64::to_degrees),
         tcp_position_m: arr3(&pose.translation.vector),
-        tcp_rotation: [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]],
+        tcp_rotation: [
+            [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+            [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+            [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+        ],
         rigid_tcp_position_m: arr3(&rigid.translation.vector),
         gravity_sag_m: arr3(&(pose.translation.vector - rigid.translation.vector)),
         gravity_preload_included: true,
@@ -225,6 +299,8 @@ pub fn analyse(model: &FlexibleModel, q: &[f64; 6], wrench: Option<&Wrench>) -> 
         modes,
         deflection,
         free_dof_names: model.free_names.clone(),
-        mass_matrix: (0..N_FREE).map(|r| (0..N_FREE).map(|cc| lin.mass[(r, cc)]).collect()).collect(),
+        mass_matrix: (0..N_FREE)
+            .map(|r| (0..N_FREE).map(|cc| lin.mass[(r, cc)]).collect())
+            .collect(),
     })
 }

@@ -14,7 +14,12 @@ use crate::sim::Wrench;
 
 /// Scatter actuated and free values into a chain-ordered vector.
 #[inline]
-pub fn scatter(model: &FlexibleModel, act: &Vector6<f64>, free: &FreeVector, out: &mut ChainVector) {
+pub fn scatter(
+    model: &FlexibleModel,
+    act: &Vector6<f64>,
+    free: &FreeVector,
+    out: &mut ChainVector,
+) {
     for k in 0..N_ACT {
         out[model.act_index[k]] = act[k];
     }
@@ -59,18 +64,26 @@ fn joint_transform(model: &FlexibleModel, j: usize, q: f64) -> Placement {
     match cj.kind {
         JointKind::Revolute => {
             let r = super::spatial::axis_angle(&cj.axis, q);
-            Placement { rot: cj.placement.rot * r, pos: cj.placement.pos }
+            Placement {
+                rot: cj.placement.rot * r,
+                pos: cj.placement.pos,
+            }
         }
-        JointKind::Prismatic => {
-            Placement { rot: cj.placement.rot, pos: cj.placement.pos + cj.placement.rot * (cj.axis * q) }
-        }
+        JointKind::Prismatic => Placement {
+            rot: cj.placement.rot,
+            pos: cj.placement.pos + cj.placement.rot * (cj.axis * q),
+        },
     }
 }
 
 #[inline]
 fn base_placement(model: &FlexibleModel) -> Placement {
     Placement {
-        rot: model.world_from_base.rotation.to_rotation_matrix().into_inner(),
+        rot: model
+            .world_from_base
+            .rotation
+            .to_rotation_matrix()
+            .into_inner(),
         pos: model.world_from_base.translation.vector,
     }
 }
@@ -94,7 +107,11 @@ pub fn forward_pass(model: &FlexibleModel, data: &mut FlexibleData, gravity: boo
     let mut w = Vector3::zeros();
     let mut v = Vector3::zeros();
     let mut aw = Vector3::zeros();
-    let mut av = if gravity { -(base.rot.transpose() * model.gravity) } else { Vector3::zeros() };
+    let mut av = if gravity {
+        -(base.rot.transpose() * model.gravity)
+    } else {
+        Vector3::zeros()
+    };
     for j in 0..model.chain.len() {
         let cj = &model.chain[j];
         let x = joint_transform(model, j, data.q[j]);
@@ -209,9 +226,16 @@ pub fn crba(model: &FlexibleModel, data: &mut FlexibleData) {
 
 /// Actual TCP pose `world_from_tcp` from `data.world_pose`.
 pub fn tcp_pose(model: &FlexibleModel, data: &FlexibleData) -> Isometry3<f64> {
-    let wp = data.world_pose[model.chain.len() - 1].compose(&model.last_from_tcp);
-    let rot = UnitQuaternion::from_matrix(&wp.rot);
+    let wp = tcp_placement(model, data);
+    let rot =
+        UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(wp.rot));
     Isometry3::from_parts(Translation3::from(wp.pos), rot)
+}
+
+/// Actual `world_from_tcp` as a placement (rotation matrix + origin) from `data.world_pose`.
+#[inline]
+pub fn tcp_placement(model: &FlexibleModel, data: &FlexibleData) -> Placement {
+    data.world_pose[model.chain.len() - 1].compose(&model.last_from_tcp)
 }
 
 /// TCP linear and angular velocity (world) from the last [`forward_pass`].
@@ -224,7 +248,10 @@ pub fn tcp_velocity(model: &FlexibleModel, data: &FlexibleData) -> (Vector3<f64>
 }
 
 /// TCP classical linear and angular acceleration (world) from the last [`forward_pass`] without gravity.
-pub fn tcp_acceleration(model: &FlexibleModel, data: &FlexibleData) -> (Vector3<f64>, Vector3<f64>) {
+pub fn tcp_acceleration(
+    model: &FlexibleModel,
+    data: &FlexibleData,
+) -> (Vector3<f64>, Vector3<f64>) {
     let last = model.chain.len() - 1;
     let r = model.last_from_tcp.pos;
     let (w, v) = (data.vel_w[last], data.vel_v[last]);
@@ -280,9 +307,25 @@ pub fn gravity_energy(model: &FlexibleModel, data: &FlexibleData) -> f64 {
 }
 
 /// Rotation-error vector log(R_a R_bᵀ) (rad, world): the rotation taking b to a.
+/// Uses θ = atan2(|v|, (tr R − 1)/2) with v = vee((R − Rᵀ)/2) = sin θ · axis, which stays accurate for small
+/// angles (an acos of the trace loses everything below ≈ 1e-8 rad).
 pub fn rotation_error(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Vector3<f64> {
-    let r = nalgebra::Rotation3::from_matrix_unchecked(a * b.transpose());
-    r.scaled_axis()
+    let r = a * b.transpose();
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
+    let c = 0.5 * (r.trace() - 1.0);
+    let s = v.norm();
+    if c < 0.0 {
+        // Beyond 90°: the axis from the skew part degrades near 180°; use the general conversion.
+        return nalgebra::Rotation3::from_matrix_unchecked(r).scaled_axis();
+    }
+    if s < 1e-300 {
+        return Vector3::zeros();
+    }
+    v * (s.atan2(c) / s)
 }
 
 /// Whether the chain joint drives an actuated coordinate.

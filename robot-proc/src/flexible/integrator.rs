@@ -61,16 +61,32 @@ impl IntegratorParams {
             reason: reason.into(),
         };
         if !(0.0..=1.0).contains(&self.rho_inf) {
-            return Err(bad("rho_inf", self.rho_inf.to_string(), "must lie in [0, 1]"));
+            return Err(bad(
+                "rho_inf",
+                self.rho_inf.to_string(),
+                "must lie in [0, 1]",
+            ));
         }
         if !(self.newton_tolerance.is_finite() && self.newton_tolerance > 0.0) {
-            return Err(bad("newton_tolerance", self.newton_tolerance.to_string(), "must be positive"));
+            return Err(bad(
+                "newton_tolerance",
+                self.newton_tolerance.to_string(),
+                "must be positive",
+            ));
         }
         if !(self.static_tolerance.is_finite() && self.static_tolerance > 0.0) {
-            return Err(bad("static_tolerance", self.static_tolerance.to_string(), "must be positive"));
+            return Err(bad(
+                "static_tolerance",
+                self.static_tolerance.to_string(),
+                "must be positive",
+            ));
         }
         if self.max_newton_iterations == 0 || self.static_max_iterations == 0 {
-            return Err(bad("max_newton_iterations", self.max_newton_iterations.to_string(), "must be ≥ 1"));
+            return Err(bad(
+                "max_newton_iterations",
+                self.max_newton_iterations.to_string(),
+                "must be ≥ 1",
+            ));
         }
         if self.tangent_refresh_steps == 0 {
             return Err(bad("tangent_refresh_steps", "0".into(), "must be ≥ 1"));
@@ -99,7 +115,12 @@ impl GenAlphaCoefficients {
         let alpha_f = rho_inf / (rho_inf + 1.0);
         let gamma = 0.5 - alpha_m + alpha_f;
         let beta = 0.25 * (gamma + 0.5).powi(2);
-        Self { alpha_m, alpha_f, gamma, beta }
+        Self {
+            alpha_m,
+            alpha_f,
+            gamma,
+            beta,
+        }
     }
     /// β' = h²β(1 − α_f)/(1 − α_m) = ∂x_{n+1}/∂ẍ_{n+1}.
     pub fn beta_prime(&self, h: f64) -> f64 {
@@ -137,7 +158,9 @@ pub fn iteration_matrix(
     set_state(model, data, &act.q, &act.qd, &act.qdd, x, &z, &z);
     forward_kinematics(model, data);
     crba(model, data);
-    let s = free_mass(model, data) + model.damping * coeffs.gamma_prime(h) + model.stiffness * coeffs.beta_prime(h);
+    let s = free_mass(model, data)
+        + model.damping * coeffs.gamma_prime(h)
+        + model.stiffness * coeffs.beta_prime(h);
     Cholesky::new(s)
 }
 
@@ -182,7 +205,12 @@ pub fn gen_alpha_step(
     wrench: &Wrench,
     step: u64,
 ) -> Result<u32, RobotError> {
-    let GenAlphaCoefficients { alpha_m, alpha_f, gamma, beta } = *coeffs;
+    let GenAlphaCoefficients {
+        alpha_m,
+        alpha_f,
+        gamma,
+        beta,
+    } = *coeffs;
     let s0 = *state;
     // Predictor: ẍ_{n+1} = ẍ_n.
     let mut xdd = s0.xdd;
@@ -201,7 +229,10 @@ pub fn gen_alpha_step(
         xd += dxdd * gp;
         let corr = (dxdd * bp).amax();
         if !corr.is_finite() {
-            return Err(RobotError::Integration { step, reason: "Newton iterate is not finite".into() });
+            return Err(RobotError::Integration {
+                step,
+                reason: "Newton iterate is not finite".into(),
+            });
         }
         if corr <= params.newton_tolerance {
             *state = FreeState { x, xd, xdd, a };

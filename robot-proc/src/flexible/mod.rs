@@ -17,7 +17,7 @@ pub mod robot;
 pub mod spatial;
 pub mod statics;
 
-pub use analyse::{analyse, FlexibleAnalysis};
+pub use analyse::{analyse, analyse_pose, FlexibleAnalysis};
 pub use data::FlexibleData;
 pub use integrator::{FreeState, GenAlphaCoefficients, IntegratorParams};
 pub use model::{FlexibleModel, FreeMatrix, FreeVector, N_ACT, N_CHAIN, N_FREE};

@@ -13,7 +13,9 @@
 //! Beam stiffness: cantilever of the distal node relative to the proximal frame: EA/L, GJ/L,
 //! [12EI/L³, ∓6EI/L²; ∓6EI/L², 4EI/L] (signs from the rotation-slope convention of each bending plane).
 
-use nalgebra::{Isometry3, Matrix3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    Isometry3, Matrix3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 
 use super::params::{parse_model_file, BeamFile, ModelFile};
 use super::spatial::{BodyInertia, Placement};
@@ -121,8 +123,16 @@ pub struct FlexibleModel {
 /// The bundled Stäubli TX200 model file.
 pub const TX200_TOML: &str = include_str!("../../models/tx200.toml");
 
-fn bad(name: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> RobotError {
-    RobotError::InvalidParameter { name: name.into(), value: value.to_string(), reason: reason.into() }
+fn bad(
+    name: impl Into<String>,
+    value: impl std::fmt::Display,
+    reason: impl Into<String>,
+) -> RobotError {
+    RobotError::InvalidParameter {
+        name: name.into(),
+        value: value.to_string(),
+        reason: reason.into(),
+    }
 }
 
 fn finite_all(name: &str, v: &[f64]) -> Result<(), RobotError> {
@@ -136,15 +146,22 @@ fn inertia_matrix(name: &str, i: &[f64; 6]) -> Result<Matrix3<f64>, RobotError> 
     finite_all(name, i)?;
     let m = Matrix3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2]);
     let e = m.symmetric_eigenvalues();
-    let (emin, emax) = (e.min(), e.max());
-    if emin <= 0.0 {
-        return Err(bad(name, format!("{i:?}"), "inertia must be symmetric positive definite"));
+    let emax = e.max();
+    if e.min() <= 0.0 {
+        return Err(bad(
+            name,
+            format!("{i:?}"),
+            "inertia must be symmetric positive definite",
+        ));
     }
     // Triangle inequality of principal moments (a physical rigid body): I1 + I2 ≥ I3.
     if e.sum() - emax < emax * (1.0 - 1e-9) {
-        return Err(bad(name, format!("{i:?}"), "principal moments violate the triangle inequality"));
+        return Err(bad(
+            name,
+            format!("{i:?}"),
+            "principal moments violate the triangle inequality",
+        ));
     }
-    let _ = emin;
     Ok(m)
 }
 
@@ -157,7 +174,11 @@ fn spd3(name: &str, m: &[[f64; 3]; 3], allow_semi: bool) -> Result<Matrix3<f64>,
     }
     let emin = k.symmetric_eigenvalues().min();
     if (allow_semi && emin < 0.0) || (!allow_semi && emin <= 0.0) {
-        let what = if allow_semi { "positive semi-definite" } else { "positive definite" };
+        let what = if allow_semi {
+            "positive semi-definite"
+        } else {
+            "positive definite"
+        };
         return Err(bad(name, format!("{m:?}"), format!("must be {what}")));
     }
     Ok(k)
@@ -172,7 +193,11 @@ fn positive(name: &str, v: f64) -> Result<f64, RobotError> {
 }
 
 fn rpy(deg: &[f64; 3]) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_euler_angles(deg[0].to_radians(), deg[1].to_radians(), deg[2].to_radians())
+    UnitQuaternion::from_euler_angles(
+        deg[0].to_radians(),
+        deg[1].to_radians(),
+        deg[2].to_radians(),
+    )
 }
 
 fn mm(v: &[f64; 3]) -> Vector3<f64> {
@@ -180,7 +205,15 @@ fn mm(v: &[f64; 3]) -> Vector3<f64> {
 }
 
 /// Cantilever stiffness of the distal node in beam axes, DOF order (ux, uy, uz, θx, θy, θz).
-pub fn beam_stiffness(l: f64, e: f64, g: f64, a: f64, iy: f64, iz: f64, j: f64) -> SMatrix<f64, 6, 6> {
+pub fn beam_stiffness(
+    l: f64,
+    e: f64,
+    g: f64,
+    a: f64,
+    iy: f64,
+    iz: f64,
+    j: f64,
+) -> SMatrix<f64, 6, 6> {
     let mut k = SMatrix::<f64, 6, 6>::zeros();
     k[(0, 0)] = e * a / l;
     k[(3, 3)] = g * j / l;
@@ -205,8 +238,10 @@ impl FlexibleModel {
 
     /// Load and validate a model file from disk.
     pub fn from_file(path: &std::path::Path) -> Result<Self, RobotError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| RobotError::Io { path: path.display().to_string(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
@@ -219,19 +254,35 @@ impl FlexibleModel {
     /// Validate a parsed model file and build the extended chain (SI).
     pub fn from_model_file(f: &ModelFile) -> Result<Self, RobotError> {
         if f.joints.len() != N_ACT {
-            return Err(bad("joints", f.joints.len(), "exactly 6 [[joints]] entries are required"));
+            return Err(bad(
+                "joints",
+                f.joints.len(),
+                "exactly 6 [[joints]] entries are required",
+            ));
         }
         if f.links.len() != N_ACT {
-            return Err(bad("links", f.links.len(), "exactly 6 [[links]] entries are required"));
+            return Err(bad(
+                "links",
+                f.links.len(),
+                "exactly 6 [[links]] entries are required",
+            ));
         }
         finite_all("gravity_m_s2", &f.gravity_m_s2)?;
         finite_all("base.position_mm", &f.base.position_mm)?;
         finite_all("base.rpy_deg", &f.base.rpy_deg)?;
         finite_all("home_deg", &f.home_deg)?;
         let gravity = Vector3::from(f.gravity_m_s2);
-        let world_from_base = Isometry3::from_parts(Translation3::from(mm(&f.base.position_mm)), rpy(&f.base.rpy_deg));
+        let world_from_base = Isometry3::from_parts(
+            Translation3::from(mm(&f.base.position_mm)),
+            rpy(&f.base.rpy_deg),
+        );
 
-        let mut mdh = [MdhRow { alpha: 0.0, a: 0.0, d: 0.0, offset: 0.0 }; N_ACT];
+        let mut mdh = [MdhRow {
+            alpha: 0.0,
+            a: 0.0,
+            d: 0.0,
+            offset: 0.0,
+        }; N_ACT];
         let mut joint_range = [[0.0; 2]; N_ACT];
         let mut max_speed = [0.0; N_ACT];
         let mut kj = [Matrix3::zeros(); N_ACT];
@@ -241,7 +292,11 @@ impl FlexibleModel {
             finite_all(&n, &[j.alpha_deg, j.a_mm, j.d_mm, j.offset_deg])?;
             finite_all(&format!("{n}.range_deg"), &j.range_deg)?;
             if j.range_deg[0] >= j.range_deg[1] {
-                return Err(bad(format!("{n}.range_deg"), format!("{:?}", j.range_deg), "min must be < max"));
+                return Err(bad(
+                    format!("{n}.range_deg"),
+                    format!("{:?}", j.range_deg),
+                    "min must be < max",
+                ));
             }
             mdh[i] = MdhRow {
                 alpha: j.alpha_deg.to_radians(),
@@ -250,9 +305,18 @@ impl FlexibleModel {
                 offset: j.offset_deg.to_radians(),
             };
             joint_range[i] = [j.range_deg[0].to_radians(), j.range_deg[1].to_radians()];
-            max_speed[i] = positive(&format!("{n}.max_speed_deg_s"), j.max_speed_deg_s)?.to_radians();
-            kj[i] = spd3(&format!("{n}.stiffness_nm_per_rad"), &j.stiffness_nm_per_rad, false)?;
-            dj[i] = spd3(&format!("{n}.damping_nms_per_rad"), &j.damping_nms_per_rad, true)?;
+            max_speed[i] =
+                positive(&format!("{n}.max_speed_deg_s"), j.max_speed_deg_s)?.to_radians();
+            kj[i] = spd3(
+                &format!("{n}.stiffness_nm_per_rad"),
+                &j.stiffness_nm_per_rad,
+                false,
+            )?;
+            dj[i] = spd3(
+                &format!("{n}.damping_nms_per_rad"),
+                &j.damping_nms_per_rad,
+                true,
+            )?;
         }
         let mut link_inertia = [BodyInertia::zero(); N_ACT];
         let mut total_mass = 0.0;
@@ -266,39 +330,80 @@ impl FlexibleModel {
         }
         let p = &f.payload;
         if !(p.mass_kg.is_finite() && p.mass_kg >= 0.0) {
-            return Err(bad("payload.mass_kg", p.mass_kg, "must be non-negative and finite"));
+            return Err(bad(
+                "payload.mass_kg",
+                p.mass_kg,
+                "must be non-negative and finite",
+            ));
         }
         finite_all("payload.com_mm", &p.com_mm)?;
         finite_all("payload.tcp_mm", &p.tcp_mm)?;
         finite_all("payload.tcp_rpy_deg", &p.tcp_rpy_deg)?;
         if p.mass_kg > 0.0 {
             let ic = inertia_matrix("payload.inertia_kg_m2", &p.inertia_kg_m2)?;
-            link_inertia[5] = link_inertia[5].add(&BodyInertia::from_com(p.mass_kg, mm(&p.com_mm), ic));
+            link_inertia[5] =
+                link_inertia[5].add(&BodyInertia::from_com(p.mass_kg, mm(&p.com_mm), ic));
             total_mass += p.mass_kg;
         }
-        let flange_from_tcp = Isometry3::from_parts(Translation3::from(mm(&p.tcp_mm)), rpy(&p.tcp_rpy_deg));
+        let flange_from_tcp =
+            Isometry3::from_parts(Translation3::from(mm(&p.tcp_mm)), rpy(&p.tcp_rpy_deg));
         let home = Vector6::from_iterator(f.home_deg.iter().map(|d| d.to_radians()));
 
         // Beams: exactly two distinct links (the free-DOF count is fixed at 30).
         if f.beams.len() != 2 {
-            return Err(bad("beams", f.beams.len(), "exactly 2 [[beams]] entries (arm and forearm) are required"));
+            return Err(bad(
+                "beams",
+                f.beams.len(),
+                "exactly 2 [[beams]] entries (arm and forearm) are required",
+            ));
         }
         if f.beams[0].link == f.beams[1].link {
-            return Err(bad("beams.link", f.beams[0].link, "the two beams must be on different links"));
+            return Err(bad(
+                "beams.link",
+                f.beams[0].link,
+                "the two beams must be on different links",
+            ));
         }
         let mut beam_of_link: [Option<&BeamFile>; N_ACT] = [None; N_ACT];
         for (bi, b) in f.beams.iter().enumerate() {
             if !(1..=5).contains(&b.link) {
-                return Err(bad(format!("beams[{}].link", bi + 1), b.link, "must be 1..5"));
+                return Err(bad(
+                    format!("beams[{}].link", bi + 1),
+                    b.link,
+                    "must be 1..5",
+                ));
             }
             beam_of_link[b.link - 1] = Some(b);
         }
 
         let placement_of = |i: usize| -> Placement {
             let r = mdh[i];
-            let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, r.alpha.cos(), -r.alpha.sin(), 0.0, r.alpha.sin(), r.alpha.cos());
-            let rz = Matrix3::new(r.offset.cos(), -r.offset.sin(), 0.0, r.offset.sin(), r.offset.cos(), 0.0, 0.0, 0.0, 1.0);
-            Placement { rot: rx * rz, pos: rx * Vector3::new(r.a, 0.0, r.d) }
+            let rx = Matrix3::new(
+                1.0,
+                0.0,
+                0.0,
+                0.0,
+                r.alpha.cos(),
+                -r.alpha.sin(),
+                0.0,
+                r.alpha.sin(),
+                r.alpha.cos(),
+            );
+            let rz = Matrix3::new(
+                r.offset.cos(),
+                -r.offset.sin(),
+                0.0,
+                r.offset.sin(),
+                r.offset.cos(),
+                0.0,
+                0.0,
+                0.0,
+                1.0,
+            );
+            Placement {
+                rot: rx * rz,
+                pos: rx * Vector3::new(r.a, 0.0, r.d),
+            }
         };
 
         let mut chain = Vec::with_capacity(N_CHAIN);
@@ -307,10 +412,17 @@ impl FlexibleModel {
         let mut damping = FreeMatrix::zeros();
         let mut next_placement = placement_of(0);
         let mut nfree = 0usize;
-        let push_free = |chain: &mut Vec<ChainJoint>, nfree: &mut usize, placement, kind, axis, inertia| {
-            chain.push(ChainJoint { placement, kind, axis, coord: Coordinate::Free(*nfree), inertia });
-            *nfree += 1;
-        };
+        let push_free =
+            |chain: &mut Vec<ChainJoint>, nfree: &mut usize, placement, kind, axis, inertia| {
+                chain.push(ChainJoint {
+                    placement,
+                    kind,
+                    axis,
+                    coord: Coordinate::Free(*nfree),
+                    inertia,
+                });
+                *nfree += 1;
+            };
         for i in 0..N_ACT {
             chain.push(ChainJoint {
                 placement: next_placement,
@@ -320,16 +432,42 @@ impl FlexibleModel {
                 inertia: BodyInertia::zero(),
             });
             let base = nfree;
-            push_free(&mut chain, &mut nfree, Placement::identity(), JointKind::Revolute, Vector3::z(), BodyInertia::zero());
-            push_free(&mut chain, &mut nfree, Placement::identity(), JointKind::Revolute, Vector3::x(), BodyInertia::zero());
-            push_free(&mut chain, &mut nfree, Placement::identity(), JointKind::Revolute, Vector3::y(), link_inertia[i]);
-            for (k, s) in ["axial", "tilt x", "tilt y"].iter().enumerate() {
+            push_free(
+                &mut chain,
+                &mut nfree,
+                Placement::identity(),
+                JointKind::Revolute,
+                Vector3::z(),
+                BodyInertia::zero(),
+            );
+            push_free(
+                &mut chain,
+                &mut nfree,
+                Placement::identity(),
+                JointKind::Revolute,
+                Vector3::x(),
+                BodyInertia::zero(),
+            );
+            push_free(
+                &mut chain,
+                &mut nfree,
+                Placement::identity(),
+                JointKind::Revolute,
+                Vector3::y(),
+                link_inertia[i],
+            );
+            for s in ["axial", "tilt x", "tilt y"] {
                 free_names.push(format!("J{} {s}", i + 1));
-                let _ = k;
             }
-            stiffness.fixed_view_mut::<3, 3>(base, base).copy_from(&kj[i]);
+            stiffness
+                .fixed_view_mut::<3, 3>(base, base)
+                .copy_from(&kj[i]);
             damping.fixed_view_mut::<3, 3>(base, base).copy_from(&dj[i]);
-            next_placement = if i + 1 < N_ACT { placement_of(i + 1) } else { Placement::identity() };
+            next_placement = if i + 1 < N_ACT {
+                placement_of(i + 1)
+            } else {
+                Placement::identity()
+            };
             if let Some(b) = beam_of_link[i] {
                 let n = format!("beams[link {}]", i + 1);
                 if i + 1 >= N_ACT {
@@ -339,13 +477,20 @@ impl FlexibleModel {
                 let l = p.norm();
                 let lf = positive(&format!("{n}.length_mm"), b.length_mm)? * 1e-3;
                 if l < 1e-3 {
-                    return Err(bad(format!("{n}.link"), i + 1, "frame i+1 origin coincides with frame i: no beam"));
+                    return Err(bad(
+                        format!("{n}.link"),
+                        i + 1,
+                        "frame i+1 origin coincides with frame i: no beam",
+                    ));
                 }
                 if (lf - l).abs() > 1e-3 {
                     return Err(bad(
                         format!("{n}.length_mm"),
                         b.length_mm,
-                        format!("does not match the kinematics ({:.1} mm between the joint frames)", l * 1e3),
+                        format!(
+                            "does not match the kinematics ({:.1} mm between the joint frames)",
+                            l * 1e3
+                        ),
                     ));
                 }
                 let e = positive(&format!("{n}.young_gpa"), b.young_gpa)? * 1e9;
@@ -355,11 +500,19 @@ impl FlexibleModel {
                 let iz = positive(&format!("{n}.iz_mm4"), b.iz_mm4)? * 1e-12;
                 let jt = positive(&format!("{n}.j_mm4"), b.j_mm4)? * 1e-12;
                 if !(b.damping_s.is_finite() && b.damping_s >= 0.0) {
-                    return Err(bad(format!("{n}.damping_s"), b.damping_s, "must be non-negative and finite"));
+                    return Err(bad(
+                        format!("{n}.damping_s"),
+                        b.damping_s,
+                        "must be non-negative and finite",
+                    ));
                 }
                 let xb = p / l;
                 let zc = Vector3::z() - xb * xb.z;
-                let zb = if zc.norm() > 1e-6 { zc.normalize() } else { (Vector3::y() - xb * xb.y).normalize() };
+                let zb = if zc.norm() > 1e-6 {
+                    zc.normalize()
+                } else {
+                    (Vector3::y() - xb * xb.y).normalize()
+                };
                 let yb = zb.cross(&xb);
                 let axes = [xb, yb, zb];
                 let bname = match i + 1 {
@@ -368,25 +521,51 @@ impl FlexibleModel {
                     k => format!("link{k} beam"),
                 };
                 let base = nfree;
-                let at_end = Placement { rot: Matrix3::identity(), pos: p };
+                let at_end = Placement {
+                    rot: Matrix3::identity(),
+                    pos: p,
+                };
                 for (k, ax) in axes.iter().enumerate() {
-                    let pl = if k == 0 { at_end } else { Placement::identity() };
-                    push_free(&mut chain, &mut nfree, pl, JointKind::Prismatic, *ax, BodyInertia::zero());
+                    let pl = if k == 0 {
+                        at_end
+                    } else {
+                        Placement::identity()
+                    };
+                    push_free(
+                        &mut chain,
+                        &mut nfree,
+                        pl,
+                        JointKind::Prismatic,
+                        *ax,
+                        BodyInertia::zero(),
+                    );
                 }
                 let md = positive(&format!("{n}.distal_mass_kg"), b.distal_mass_kg)?;
-                let id = inertia_matrix(&format!("{n}.distal_inertia_kg_m2"), &b.distal_inertia_kg_m2)?;
+                let id = inertia_matrix(
+                    &format!("{n}.distal_inertia_kg_m2"),
+                    &b.distal_inertia_kg_m2,
+                )?;
                 total_mass += md;
                 let lump = BodyInertia::from_com(md, Vector3::zeros(), id);
                 for (k, ax) in axes.iter().enumerate() {
                     let body = if k == 2 { lump } else { BodyInertia::zero() };
-                    push_free(&mut chain, &mut nfree, Placement::identity(), JointKind::Revolute, *ax, body);
+                    push_free(
+                        &mut chain,
+                        &mut nfree,
+                        Placement::identity(),
+                        JointKind::Revolute,
+                        *ax,
+                        body,
+                    );
                 }
                 for s in ["ux", "uy", "uz", "rx", "ry", "rz"] {
                     free_names.push(format!("{bname} {s}"));
                 }
                 let kb = beam_stiffness(l, e, g, a, iy, iz, jt);
                 stiffness.fixed_view_mut::<6, 6>(base, base).copy_from(&kb);
-                damping.fixed_view_mut::<6, 6>(base, base).copy_from(&(kb * b.damping_s));
+                damping
+                    .fixed_view_mut::<6, 6>(base, base)
+                    .copy_from(&(kb * b.damping_s));
                 // The next actuated joint starts at the beam end.
                 next_placement.pos = Vector3::zeros();
             }

@@ -122,7 +122,14 @@ pub struct BeamFile {
 /// Parse the TOML text of a model file; `file` names it in errors.
 pub fn parse_model_file(text: &str, file: &str) -> Result<ModelFile, RobotError> {
     toml::from_str::<ModelFile>(text).map_err(|e| {
-        let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1).unwrap_or(0);
-        RobotError::Parse { file: file.to_string(), line, message: e.message().to_string() }
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
+            .unwrap_or(0);
+        RobotError::Parse {
+            file: file.to_string(),
+            line,
+            message: e.message().to_string(),
+        }
     })
 }

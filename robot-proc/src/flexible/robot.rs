@@ -11,17 +11,25 @@ use nalgebra::{Cholesky, Const, Isometry3, Matrix6, Vector6};
 
 use super::data::FlexibleData;
 use super::dynamics::{
-    compute_tcp_jacobian, forward_kinematics, forward_pass, gravity_energy, kinetic_energy, rotation_error,
-    set_state, tcp_acceleration, tcp_pose, tcp_velocity,
+    compute_tcp_jacobian, forward_kinematics, forward_pass, gravity_energy, kinetic_energy,
+    rotation_error, set_state, tcp_acceleration, tcp_placement, tcp_pose, tcp_velocity,
 };
 use super::integrator::{
-    consistent_acceleration, gen_alpha_step, iteration_matrix, FreeState, GenAlphaCoefficients, IntegratorParams,
+    consistent_acceleration, gen_alpha_step, iteration_matrix, FreeState, GenAlphaCoefficients,
+    IntegratorParams,
 };
 use super::model::{FlexibleModel, FreeVector, N_ACT, N_FREE};
 use super::statics::{static_equilibrium, ActuatedMotion};
 use crate::error::RobotError;
 use crate::kinematics::{format_pose, JointLimits, Kinematics, KinematicsParams, MdhJoint};
 use crate::sim::{RobotSimulator, StepStats, TcpCommand, TcpSample, Wrench};
+
+/// IK refinement: converged when the pose error max-norm (m, rad) is below this.
+const IK_TOLERANCE: f64 = 1e-12;
+/// IK refinement: accepted after the iteration cap when the error is below this (round-off floor).
+const IK_ACCEPT: f64 = 1e-10;
+/// IK refinement iteration cap.
+const IK_MAX_ITERATIONS: usize = 8;
 
 /// Inverse kinematics of the rigid (undeformed) chain of a [`FlexibleModel`].
 #[derive(Debug, Clone)]
@@ -33,7 +41,12 @@ pub struct RigidIk {
 impl RigidIk {
     /// Build from the model (falls back to Newton from the reference when the analytic IK does not apply).
     pub fn new(model: &FlexibleModel) -> Self {
-        let joints = model.mdh.map(|r| MdhJoint { alpha: r.alpha, a: r.a, d: r.d, theta_offset: r.offset });
+        let joints = model.mdh.map(|r| MdhJoint {
+            alpha: r.alpha,
+            a: r.a,
+            d: r.d,
+            theta_offset: r.offset,
+        });
         let limits = model.joint_range.map(|[min, max]| JointLimits { min, max });
         let params = KinematicsParams {
             joints,
@@ -43,7 +56,9 @@ impl RigidIk {
             limits,
             max_speed: model.max_speed,
         };
-        Self { analytic: Kinematics::new(params).ok() }
+        Self {
+            analytic: Kinematics::new(params).ok(),
+        }
     }
 
     /// Actuated joint angles reaching `pose` (world_from_tcp) with zero deformation, nearest `q_ref`.
@@ -60,15 +75,27 @@ impl RigidIk {
         };
         let target_r = pose.rotation.to_rotation_matrix().into_inner();
         let z = FreeVector::zeros();
-        for _ in 0..30 {
-            set_state(model, data, &q, &Vector6::zeros(), &Vector6::zeros(), &z, &z, &z);
+        let mut err = f64::INFINITY;
+        for _ in 0..IK_MAX_ITERATIONS {
+            set_state(
+                model,
+                data,
+                &q,
+                &Vector6::zeros(),
+                &Vector6::zeros(),
+                &z,
+                &z,
+                &z,
+            );
             forward_kinematics(model, data);
-            let now = tcp_pose(model, data);
+            let now = tcp_placement(model, data);
             let mut e = Vector6::zeros();
-            e.fixed_rows_mut::<3>(0).copy_from(&(pose.translation.vector - now.translation.vector));
-            let er = rotation_error(&target_r, &now.rotation.to_rotation_matrix().into_inner());
-            e.fixed_rows_mut::<3>(3).copy_from(&er);
-            if e.amax() < 1e-13 {
+            e.fixed_rows_mut::<3>(0)
+                .copy_from(&(pose.translation.vector - now.pos));
+            e.fixed_rows_mut::<3>(3)
+                .copy_from(&rotation_error(&target_r, &now.rot));
+            err = e.amax();
+            if err < IK_TOLERANCE {
                 return self.check_limits(model, pose, q);
             }
             compute_tcp_jacobian(model, data);
@@ -79,10 +106,21 @@ impl RigidIk {
             })?;
             q += dq;
         }
-        Err(RobotError::Unreachable { pose: format_pose(pose), reason: "IK Newton refinement did not converge".into() })
+        if err < IK_ACCEPT {
+            return self.check_limits(model, pose, q);
+        }
+        Err(RobotError::Unreachable {
+            pose: format_pose(pose),
+            reason: format!("IK Newton refinement stalled at a pose error of {err:e} (m / rad)"),
+        })
     }
 
-    fn check_limits(&self, model: &FlexibleModel, pose: &Isometry3<f64>, q: Vector6<f64>) -> Result<Vector6<f64>, RobotError> {
+    fn check_limits(
+        &self,
+        model: &FlexibleModel,
+        pose: &Isometry3<f64>,
+        q: Vector6<f64>,
+    ) -> Result<Vector6<f64>, RobotError> {
         for i in 0..N_ACT {
             let [min, max] = model.joint_range[i];
             if !(q[i] >= min - 1e-12 && q[i] <= max + 1e-12) {
@@ -108,21 +146,35 @@ impl RigidIk {
     ) -> Result<ActuatedMotion, RobotError> {
         let q = self.solve(model, data, &cmd.pose, q_ref)?;
         let z = FreeVector::zeros();
-        set_state(model, data, &q, &Vector6::zeros(), &Vector6::zeros(), &z, &z, &z);
+        set_state(
+            model,
+            data,
+            &q,
+            &Vector6::zeros(),
+            &Vector6::zeros(),
+            &z,
+            &z,
+            &z,
+        );
         forward_kinematics(model, data);
         compute_tcp_jacobian(model, data);
         let lu = actuated_jacobian(model, data).lu();
         let mut v = Vector6::zeros();
         v.fixed_rows_mut::<3>(0).copy_from(&cmd.linear_velocity);
         v.fixed_rows_mut::<3>(3).copy_from(&cmd.angular_velocity);
-        let singular = || RobotError::Singular { pose: format_pose(&cmd.pose), reason: "rigid Jacobian is singular".into() };
+        let singular = || RobotError::Singular {
+            pose: format_pose(&cmd.pose),
+            reason: "rigid Jacobian is singular".into(),
+        };
         let qd = lu.solve(&v).ok_or_else(singular)?;
         set_state(model, data, &q, &qd, &Vector6::zeros(), &z, &z, &z);
         forward_pass(model, data, false);
         let (bl, ba) = tcp_acceleration(model, data);
         let mut acc = Vector6::zeros();
-        acc.fixed_rows_mut::<3>(0).copy_from(&(cmd.linear_acceleration - bl));
-        acc.fixed_rows_mut::<3>(3).copy_from(&(cmd.angular_acceleration - ba));
+        acc.fixed_rows_mut::<3>(0)
+            .copy_from(&(cmd.linear_acceleration - bl));
+        acc.fixed_rows_mut::<3>(3)
+            .copy_from(&(cmd.angular_acceleration - ba));
         let qdd = lu.solve(&acc).ok_or_else(singular)?;
         Ok(ActuatedMotion { q, qd, qdd })
     }
@@ -210,7 +262,14 @@ impl FlexibleRobot {
     /// Replace the free state (x, ẋ) at the current actuated motion, with consistent accelerations
     /// (zero wrench) — e.g. to start a free vibration. Requires `start` first.
     pub fn set_free_state(&mut self, x: FreeVector, xd: FreeVector) -> Result<(), RobotError> {
-        let xdd = consistent_acceleration(&self.model, &mut self.data, &self.act, &x, &xd, &Wrench::default())?;
+        let xdd = consistent_acceleration(
+            &self.model,
+            &mut self.data,
+            &self.act,
+            &x,
+            &xd,
+            &Wrench::default(),
+        )?;
         self.state = FreeState { x, xd, xdd, a: xdd };
         self.refresh_iteration_matrix()?;
         Ok(())
@@ -219,15 +278,35 @@ impl FlexibleRobot {
     /// Mechanical energy: kinetic + gravity potential + spring energy (J) of the current state.
     pub fn energy(&mut self) -> f64 {
         let s = self.state;
-        set_state(&self.model, &mut self.data, &self.act.q, &self.act.qd, &self.act.qdd, &s.x, &s.xd, &s.xdd);
+        set_state(
+            &self.model,
+            &mut self.data,
+            &self.act.q,
+            &self.act.qd,
+            &self.act.qdd,
+            &s.x,
+            &s.xd,
+            &s.xdd,
+        );
         forward_pass(&self.model, &mut self.data, false);
-        kinetic_energy(&self.model, &self.data) + gravity_energy(&self.model, &self.data) + self.model.spring_energy(&s.x)
+        kinetic_energy(&self.model, &self.data)
+            + gravity_energy(&self.model, &self.data)
+            + self.model.spring_energy(&s.x)
     }
 
     /// The actual TCP state of the current state.
     pub fn sample(&mut self) -> TcpSample {
         let s = self.state;
-        set_state(&self.model, &mut self.data, &self.act.q, &self.act.qd, &self.act.qdd, &s.x, &s.xd, &s.xdd);
+        set_state(
+            &self.model,
+            &mut self.data,
+            &self.act.q,
+            &self.act.qd,
+            &self.act.qdd,
+            &s.x,
+            &s.xd,
+            &s.xdd,
+        );
         forward_pass(&self.model, &mut self.data, false);
         self.sample_from_data()
     }
@@ -235,11 +314,22 @@ impl FlexibleRobot {
     fn sample_from_data(&self) -> TcpSample {
         let pose = tcp_pose(&self.model, &self.data);
         let (linear_velocity, angular_velocity) = tcp_velocity(&self.model, &self.data);
-        TcpSample { pose, linear_velocity, angular_velocity }
+        TcpSample {
+            pose,
+            linear_velocity,
+            angular_velocity,
+        }
     }
 
     fn refresh_iteration_matrix(&mut self) -> Result<(), RobotError> {
-        let s = iteration_matrix(&self.model, &mut self.data, &self.act, &self.state.x, &self.coeffs, self.dt);
+        let s = iteration_matrix(
+            &self.model,
+            &mut self.data,
+            &self.act,
+            &self.state.x,
+            &self.coeffs,
+            self.dt,
+        );
         self.iteration = Some(s.ok_or_else(|| RobotError::Integration {
             step: self.step,
             reason: "iteration matrix is not positive definite".into(),
@@ -256,7 +346,11 @@ impl RobotSimulator for FlexibleRobot {
 
     fn start(&mut self, first: &TcpCommand, dt: f64) -> Result<TcpSample, RobotError> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(RobotError::InvalidParameter { name: "dt".into(), value: dt.to_string(), reason: "must be positive".into() });
+            return Err(RobotError::InvalidParameter {
+                name: "dt".into(),
+                value: dt.to_string(),
+                reason: "must be positive".into(),
+            });
         }
         self.dt = dt;
         self.time = 0.0;
@@ -273,7 +367,10 @@ impl RobotSimulator for FlexibleRobot {
             self.params.static_tolerance,
             self.params.static_max_iterations,
         )?;
-        self.state = FreeState { x, ..FreeState::default() };
+        self.state = FreeState {
+            x,
+            ..FreeState::default()
+        };
         self.refresh_iteration_matrix()?;
         self.started = true;
         Ok(self.sample())
@@ -281,7 +378,10 @@ impl RobotSimulator for FlexibleRobot {
 
     fn step(&mut self, next: &TcpCommand, wrench: &Wrench) -> Result<TcpSample, RobotError> {
         if !self.started {
-            return Err(RobotError::Integration { step: self.step + 1, reason: "step called before start".into() });
+            return Err(RobotError::Integration {
+                step: self.step + 1,
+                reason: "step called before start".into(),
+            });
         }
         let step = self.step + 1;
         let q_ref = self.act.q;
@@ -290,7 +390,10 @@ impl RobotSimulator for FlexibleRobot {
             self.refresh_iteration_matrix()?;
         }
         let Some(iteration) = self.iteration.as_ref() else {
-            return Err(RobotError::Integration { step, reason: "no iteration matrix".into() });
+            return Err(RobotError::Integration {
+                step,
+                reason: "no iteration matrix".into(),
+            });
         };
         let its = gen_alpha_step(
             &self.model,
@@ -310,7 +413,9 @@ impl RobotSimulator for FlexibleRobot {
         }
         self.step = step;
         self.time = step as f64 * self.dt;
-        self.stats = StepStats { newton_iterations: its };
+        self.stats = StepStats {
+            newton_iterations: its,
+        };
         Ok(self.sample_from_data())
     }
 

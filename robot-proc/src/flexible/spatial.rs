@@ -24,27 +24,44 @@ impl Default for Placement {
 impl Placement {
     /// The identity placement.
     pub fn identity() -> Self {
-        Self { rot: Matrix3::identity(), pos: Vector3::zeros() }
+        Self {
+            rot: Matrix3::identity(),
+            pos: Vector3::zeros(),
+        }
     }
     /// Composition `self ∘ other` (`a_from_b ∘ b_from_c = a_from_c`).
     #[inline]
     pub fn compose(&self, other: &Placement) -> Placement {
-        Placement { rot: self.rot * other.rot, pos: self.pos + self.rot * other.pos }
+        Placement {
+            rot: self.rot * other.rot,
+            pos: self.pos + self.rot * other.pos,
+        }
     }
     /// Inverse transform.
     pub fn inverse(&self) -> Placement {
         let rt = self.rot.transpose();
-        Placement { rot: rt, pos: -(rt * self.pos) }
+        Placement {
+            rot: rt,
+            pos: -(rt * self.pos),
+        }
     }
     /// Motion vector from parent to child coordinates: `(Rᵀω, Rᵀ(v + ω × p))`.
     #[inline]
-    pub fn motion_to_child(&self, w: &Vector3<f64>, v: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    pub fn motion_to_child(
+        &self,
+        w: &Vector3<f64>,
+        v: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
         let rt = self.rot.transpose();
         (rt * w, rt * (v + w.cross(&self.pos)))
     }
     /// Force vector from child to parent coordinates: `(R n + p × R f, R f)`.
     #[inline]
-    pub fn force_to_parent(&self, n: &Vector3<f64>, f: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    pub fn force_to_parent(
+        &self,
+        n: &Vector3<f64>,
+        f: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
         let rf = self.rot * f;
         (self.rot * n + self.pos.cross(&rf), rf)
     }
@@ -55,7 +72,8 @@ impl Placement {
         x.fixed_view_mut::<3, 3>(0, 0).copy_from(&rt);
         x.fixed_view_mut::<3, 3>(3, 3).copy_from(&rt);
         // v_c = Rᵀ v + Rᵀ (ω × p) = Rᵀ v − Rᵀ [p]× ω
-        x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-(rt * skew(&self.pos))));
+        x.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(-(rt * skew(&self.pos))));
         x
     }
 }
@@ -88,12 +106,20 @@ pub struct BodyInertia {
 impl BodyInertia {
     /// No mass.
     pub fn zero() -> Self {
-        Self { mass: 0.0, first_moment: Vector3::zeros(), inertia_origin: Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            first_moment: Vector3::zeros(),
+            inertia_origin: Matrix3::zeros(),
+        }
     }
     /// From mass, centre of mass and inertia about the centre of mass (parallel-axis theorem).
     pub fn from_com(mass: f64, com: Vector3<f64>, inertia_com: Matrix3<f64>) -> Self {
         let io = inertia_com + mass * (Matrix3::identity() * com.dot(&com) - com * com.transpose());
-        Self { mass, first_moment: mass * com, inertia_origin: io }
+        Self {
+            mass,
+            first_moment: mass * com,
+            inertia_origin: io,
+        }
     }
     /// Centre of mass (body coordinates); origin when massless.
     pub fn com(&self) -> Vector3<f64> {
@@ -106,9 +132,14 @@ impl BodyInertia {
     /// Same inertia expressed in a parent frame: `parent_from_self` placement.
     pub fn transformed(&self, parent_from_self: &Placement) -> Self {
         let c = self.com();
-        let ic = self.inertia_origin - self.mass * (Matrix3::identity() * c.dot(&c) - c * c.transpose());
+        let ic =
+            self.inertia_origin - self.mass * (Matrix3::identity() * c.dot(&c) - c * c.transpose());
         let r = parent_from_self.rot;
-        BodyInertia::from_com(self.mass, parent_from_self.pos + r * c, r * ic * r.transpose())
+        BodyInertia::from_com(
+            self.mass,
+            parent_from_self.pos + r * c,
+            r * ic * r.transpose(),
+        )
     }
     /// Sum of two inertias expressed in the same frame.
     pub fn add(&self, other: &BodyInertia) -> Self {
@@ -122,16 +153,21 @@ impl BodyInertia {
     #[inline]
     pub fn mul(&self, w: &Vector3<f64>, v: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
         let h = &self.first_moment;
-        (self.inertia_origin * w + h.cross(v), v * self.mass - h.cross(w))
+        (
+            self.inertia_origin * w + h.cross(v),
+            v * self.mass - h.cross(w),
+        )
     }
     /// The 6×6 spatial inertia matrix (rows/cols ordered (ω, v)).
     pub fn matrix(&self) -> nalgebra::Matrix6<f64> {
         let mut m = nalgebra::Matrix6::zeros();
         let hx = skew(&self.first_moment);
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.inertia_origin);
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&self.inertia_origin);
         m.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
         m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-hx));
-        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * self.mass));
+        m.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * self.mass));
         m
     }
 }

@@ -24,7 +24,11 @@ pub struct ActuatedMotion {
 impl ActuatedMotion {
     /// At rest at `q`.
     pub fn at_rest(q: Vector6<f64>) -> Self {
-        Self { q, qd: Vector6::zeros(), qdd: Vector6::zeros() }
+        Self {
+            q,
+            qd: Vector6::zeros(),
+            qdd: Vector6::zeros(),
+        }
     }
 }
 
@@ -99,6 +103,8 @@ pub fn static_equilibrium(
     }
     Err(RobotError::Integration {
         step: 0,
-        reason: format!("static equilibrium did not converge in {max_iterations} Newton iterations"),
+        reason: format!(
+            "static equilibrium did not converge in {max_iterations} Newton iterations"
+        ),
     })
 }

@@ -1,0 +1,356 @@
+//! The offline correction workflow of the paper's Fig. 1, stage by stage, each stage one or more
+//! co-simulations over the same process set:
+//!
+//! 1. `initial` — the CAM trajectory as is;
+//! 2. `compensated` — iterative mirroring of the path nodes ([`crate::compensation`]) until the accumulated
+//!    error (Eq. 7) stops improving;
+//! 3. `optimised` — feedrate optimisation in troubled areas (see `Workflow::optimised`).
+//!
+//! After every stage the results folder is brought up to date — one CSV per stage run, `summary.json` with
+//! `stages.<name>` metrics and the Table 2 gains, figures — so a later failure keeps what earlier stages wrote.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use ipc_types::job::{Job, JobError, JobSource};
+use ipc_types::{CosimError, Transport};
+use serde::Serialize;
+use trajectory::Trajectory;
+
+use crate::compensation::{mirror, CompensationParams};
+use crate::cosim::Cosim;
+use crate::metrics::{stage_metrics, ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics};
+use crate::plan::{job_trajectory, plan_from, Plan};
+use crate::reach::check_reachable;
+use crate::record::{records, run_csv, write_file, StepRecord};
+
+/// Failure of the workflow.
+#[derive(Debug, thiserror::Error)]
+pub enum StageError {
+    /// The job is invalid (exit code 2).
+    #[error(transparent)]
+    Job(#[from] JobError),
+    /// The co-simulation failed.
+    #[error(transparent)]
+    Cosim(#[from] CosimError),
+    /// The trajectory could not be built or edited.
+    #[error("trajectory: {0}")]
+    Trajectory(#[from] trajectory::TrajectoryError),
+    /// A metric could not be computed (e.g. the tool never cut).
+    #[error("metrics of stage {stage}: {source}")]
+    Metrics { stage: String, source: MetricsError },
+    /// An output could not be written.
+    #[error("cannot write {path}: {message}")]
+    Io { path: PathBuf, message: String },
+}
+
+impl StageError {
+    /// Exit code of the binary for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            StageError::Job(_) => ipc_types::exit_code::BAD_INPUT,
+            StageError::Cosim(c) => c.exit_code(),
+            _ => ipc_types::exit_code::RUN_FAILED,
+        }
+    }
+}
+
+/// Workflow settings (from the job's `[compensation]` section and the CLI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorkflowParams {
+    /// Metrics (station spacing, threshold, histogram bins).
+    pub metrics: MetricsParams,
+    /// Mirroring.
+    pub compensation: CompensationParams,
+    /// Run the compensation stage.
+    pub compensate: bool,
+    /// Run the feedrate stage.
+    pub optimise: bool,
+}
+
+impl WorkflowParams {
+    /// Defaults overridden by the job's `[compensation]` section.
+    pub fn from_job(job: &Job) -> Self {
+        let mut metrics = MetricsParams::default();
+        let mut compensation = CompensationParams::default();
+        if let Some(c) = &job.compensation {
+            if let Some(v) = c.max_iterations {
+                compensation.max_iterations = v;
+            }
+            if let Some(v) = c.relaxation {
+                compensation.relaxation = v;
+            }
+            if let Some(v) = c.station_spacing_mm {
+                metrics.station_spacing_m = v * 1e-3;
+            }
+            if let Some(v) = c.threshold_um {
+                metrics.threshold_m = v * 1e-6;
+            }
+        }
+        Self { metrics, compensation, compensate: true, optimise: true }
+    }
+}
+
+/// One simulated trajectory with its results.
+#[derive(Debug, Clone)]
+pub struct Simulated {
+    /// The trajectory (path with node displacements, profile with overlays).
+    pub trajectory: Trajectory,
+    /// Its setpoints.
+    pub plan: Plan,
+    /// Per-step records.
+    pub records: Vec<StepRecord>,
+    /// Metrics.
+    pub metrics: StageMetrics,
+}
+
+/// Record of one co-simulation of the workflow.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunLog {
+    /// Stage it belongs to.
+    pub stage: String,
+    /// Index within the stage.
+    pub iteration: usize,
+    /// Cord error (µm).
+    pub cord_error_um: f64,
+    /// Accumulated error (mm²).
+    pub accumulated_error_mm2: f64,
+    /// Share of stations below the threshold.
+    pub share_below_threshold: f64,
+    /// Wall time of the co-simulation (s).
+    pub wall_s: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Job file.
+    pub job: String,
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Nominal feed (mm/s).
+    pub feed_mm_s: f64,
+    /// Error threshold (µm).
+    pub threshold_um: f64,
+    /// Station spacing of the accumulated error (mm).
+    pub station_spacing_mm: f64,
+    /// Metrics per stage: `initial`, `compensated`, `optimised`.
+    pub stages: std::collections::BTreeMap<String, StageMetrics>,
+    /// Table 2 gains (fractions), once the stages exist.
+    pub gains: Gains,
+    /// Every co-simulation run.
+    pub runs: Vec<RunLog>,
+    /// Number of co-simulations.
+    pub co_simulations: usize,
+    /// Wall time so far (s).
+    pub wall_s: f64,
+    /// Feedrate stage details, once it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedrate: Option<serde_json::Value>,
+}
+
+/// The workflow's state: the connection, the results folder and what was produced so far.
+pub struct Workflow<'a, T: Transport> {
+    /// The co-simulation.
+    pub cosim: &'a mut Cosim<T>,
+    /// The job.
+    pub job: &'a Job,
+    /// Results folder.
+    pub out: PathBuf,
+    /// Settings.
+    pub params: WorkflowParams,
+    /// Summary written after each stage.
+    pub summary: Summary,
+    started: Instant,
+    /// Called with a line of progress text after each co-simulation.
+    pub on_run: Box<dyn FnMut(&RunLog) + 'a>,
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> StageError {
+    StageError::Io { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// Error samples of a run's records (error reference: the nominal path at the commanded s).
+pub fn error_samples(recs: &[StepRecord]) -> Vec<ErrorSample> {
+    recs.iter().map(|r| ErrorSample { t: r.t, s: r.s, error: r.error(), in_cut: r.in_cut }).collect()
+}
+
+/// Plan the job's nominal trajectory and check it before anything runs.
+pub fn prepare_trajectory(job: &Job, src: &JobSource) -> Result<(Trajectory, Plan), JobError> {
+    let traj = job_trajectory(job).map_err(|e| JobError::invalid(src, "path", "(trajectory)", e.to_string()))?;
+    let plan = plan_from(&traj, job.dt()).map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
+    check_reachable(job, src, &plan, 50)?;
+    Ok((traj, plan))
+}
+
+impl<'a, T: Transport> Workflow<'a, T> {
+    /// A workflow writing into `out`.
+    pub fn new(cosim: &'a mut Cosim<T>, job_file: &str, job: &'a Job, out: &Path, params: WorkflowParams) -> Self {
+        let summary = Summary {
+            job: job_file.to_string(),
+            dt_s: job.dt(),
+            feed_mm_s: job.feed_rate() * 1e3,
+            threshold_um: params.metrics.threshold_m * 1e6,
+            station_spacing_mm: params.metrics.station_spacing_m * 1e3,
+            stages: Default::default(),
+            gains: Gains::default(),
+            runs: Vec::new(),
+            co_simulations: 0,
+            wall_s: 0.0,
+            feedrate: None,
+        };
+        Self { cosim, job, out: out.to_path_buf(), params, summary, started: Instant::now(), on_run: Box::new(|_| {}) }
+    }
+
+    /// Simulate a trajectory once and compute its metrics.
+    pub fn simulate(&mut self, traj: &Trajectory, stage: &str, iteration: usize) -> Result<Simulated, StageError> {
+        let plan = plan_from(traj, self.job.dt())?;
+        let t0 = Instant::now();
+        let trace = self.cosim.run(&plan.setpoints, plan.dt, |_| {})?;
+        let wall_s = t0.elapsed().as_secs_f64();
+        let recs = records(&plan, &trace);
+        let cycle = (plan.setpoints.len().saturating_sub(1)) as f64 * plan.dt;
+        let metrics = stage_metrics(&error_samples(&recs), cycle, &self.params.metrics)
+            .map_err(|source| StageError::Metrics { stage: stage.to_string(), source })?;
+        let log = RunLog {
+            stage: stage.to_string(),
+            iteration,
+            cord_error_um: metrics.cord_error_um,
+            accumulated_error_mm2: metrics.accumulated_error_mm2,
+            share_below_threshold: metrics.share_below_threshold,
+            wall_s,
+        };
+        (self.on_run)(&log);
+        self.summary.runs.push(log);
+        self.summary.co_simulations += 1;
+        Ok(Simulated { trajectory: traj.clone(), plan, records: recs, metrics })
+    }
+
+    /// Record a finished stage: its CSV, the summary and the figures.
+    pub fn finish_stage(&mut self, name: &str, sim: &Simulated) -> Result<(), StageError> {
+        let csv = self.out.join(format!("run_{name}.csv"));
+        write_file(&csv, &run_csv(&sim.records)).map_err(|e| io_err(&csv, e))?;
+        self.summary.stages.insert(name.to_string(), sim.metrics.clone());
+        let st = &self.summary.stages;
+        self.summary.gains = Gains::from_stages(st.get("initial"), st.get("compensated"), st.get("optimised"));
+        self.write_summary()
+    }
+
+    /// Write `summary.json`.
+    pub fn write_summary(&mut self) -> Result<(), StageError> {
+        self.summary.wall_s = self.started.elapsed().as_secs_f64();
+        let p = self.out.join("summary.json");
+        let text = serde_json::to_string_pretty(&self.summary).map_err(|e| io_err(&p, e))?;
+        write_file(&p, &text).map_err(|e| io_err(&p, e))
+    }
+
+    /// Stage 1: the trajectory as the CAM gave it.
+    pub fn initial(&mut self, traj: &Trajectory) -> Result<Simulated, StageError> {
+        let sim = self.simulate(traj, "initial", 0)?;
+        self.finish_stage("initial", &sim)?;
+        Ok(sim)
+    }
+
+    /// Mirroring iterations from `start` (already simulated); returns the best iterate. `sections`, when given,
+    /// restricts the node updates to those s-ranges.
+    pub fn compensate_from(
+        &mut self,
+        start: Simulated,
+        stage: &str,
+        max_iterations: usize,
+        sections: Option<&[(f64, f64)]>,
+    ) -> Result<Simulated, StageError> {
+        let p = self.params.compensation;
+        let mut best = start;
+        let mut last_recs = best.records.clone();
+        let mut traj = best.trajectory.clone();
+        for it in 1..=max_iterations {
+            match sections {
+                Some(sec) => crate::compensation::mirror_in(&mut traj, &last_recs, &p, sec)?,
+                None => mirror(&mut traj, &last_recs, &p)?,
+            }
+            let sim = self.simulate(&traj, stage, it)?;
+            let csv = self.out.join(format!("run_{stage}_{it:02}.csv"));
+            write_file(&csv, &run_csv(&sim.records)).map_err(|e| io_err(&csv, e))?;
+            let improved =
+                sim.metrics.accumulated_error_mm2 < best.metrics.accumulated_error_mm2 * (1.0 - p.min_improvement);
+            let better = sim.metrics.accumulated_error_mm2 < best.metrics.accumulated_error_mm2;
+            last_recs = sim.records.clone();
+            if better {
+                best = sim;
+            }
+            if !improved {
+                break;
+            }
+        }
+        Ok(best)
+    }
+
+    /// Stage 2: path compensation by mirroring.
+    pub fn compensated(&mut self, initial: &Simulated) -> Result<Simulated, StageError> {
+        let n = self.params.compensation.max_iterations;
+        let best = self.compensate_from(initial.clone(), "compensated", n, None)?;
+        self.finish_stage("compensated", &best)?;
+        Ok(best)
+    }
+
+    /// Figures of the stages present: error along s and error distribution.
+    pub fn plot(&self, sims: &[(&str, &Simulated)]) -> Result<(), StageError> {
+        let series: Vec<(String, Vec<(f64, f64)>)> = sims
+            .iter()
+            .map(|(n, s)| {
+                let pts = s.records.iter().filter(|r| r.in_cut).map(|r| (r.s, r.error().norm())).collect();
+                (n.to_string(), pts)
+            })
+            .collect();
+        let refs: Vec<(&str, &[(f64, f64)])> = series.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
+        let stem = self.out.join("error_along_s");
+        crate::plots::plot_error_along_s(&stem, &refs, self.params.metrics.threshold_m)
+            .map_err(|e| io_err(&stem, e))?;
+        let hists: Vec<(&str, &crate::metrics::Histogram)> =
+            sims.iter().map(|(n, s)| (*n, &s.metrics.histogram)).collect();
+        let stem = self.out.join("error_distribution");
+        crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?;
+        let feeds: Vec<(String, Vec<(f64, f64)>)> = sims
+            .iter()
+            .map(|(n, s)| (n.to_string(), s.plan.setpoints.iter().map(|p| (p.s, p.feed)).collect()))
+            .collect();
+        let refs: Vec<(&str, &[(f64, f64)])> = feeds.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
+        let stem = self.out.join("speed_profile");
+        crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?;
+        Ok(())
+    }
+}
+
+/// Terminal table of the stages (paper Table 2 style).
+pub fn stages_table(s: &Summary) -> String {
+    let mut t = String::new();
+    t.push_str(&format!(
+        "{:<12} {:>12} {:>16} {:>10} {:>12} {:>10}\n",
+        "stage", "cord (µm)", "accumulated (mm²)", "RMS (µm)", "< thr (%)", "cycle (s)"
+    ));
+    for name in ["initial", "compensated", "optimised"] {
+        if let Some(m) = s.stages.get(name) {
+            t.push_str(&format!(
+                "{:<12} {:>12.1} {:>16.5} {:>10.1} {:>12.1} {:>10.3}\n",
+                name,
+                m.cord_error_um,
+                m.accumulated_error_mm2,
+                m.rms_error_um,
+                m.share_below_threshold * 100.0,
+                m.cycle_time_s
+            ));
+        }
+    }
+    let g = &s.gains;
+    let pct = |v: Option<f64>| v.map(|x| format!("{:.2} %", x * 100.0)).unwrap_or_else(|| "—".into());
+    t.push_str(&format!(
+        "gains (Table 2)  cord vs initial {}, vs compensated {}; accumulated vs initial {}, vs compensated {}\n",
+        pct(g.cord_vs_initial),
+        pct(g.cord_vs_compensated),
+        pct(g.acc_vs_initial),
+        pct(g.acc_vs_compensated)
+    ));
+    t.push_str(&format!("co-simulations {}, wall time {:.1} s\n", s.co_simulations, s.wall_s));
+    t
+}
