@@ -217,10 +217,16 @@ impl<T: Transport> Endpoint<T> {
     /// Publish a step's data message (TcpState, MillingForce) from the critical path: wake the critical peer
     /// always, and the optimiser (which only needs to keep its setpoint window full) every
     /// [`OPTIMISER_WAKE_STRIDE`] steps and at the last step.
-    pub fn send_step(&mut self, msg: &Message, critical_peer: Role, step: u64, last: bool) -> Result<(), CosimError> {
+    pub fn send_step(
+        &mut self,
+        msg: &Message,
+        critical_peer: Role,
+        step: u64,
+        last: bool,
+    ) -> Result<(), CosimError> {
         self.transport.send(msg)?;
         self.transport.wake(critical_peer)?;
-        if last || step % OPTIMISER_WAKE_STRIDE == 0 {
+        if last || step.is_multiple_of(OPTIMISER_WAKE_STRIDE) {
             self.transport.wake(Role::Optimiser)?;
         }
         Ok(())

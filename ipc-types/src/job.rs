@@ -462,27 +462,59 @@ impl Job {
             }
         }
         for (key, v, lo, hi) in [
-            ("path.node_spacing_mm", self.path.node_spacing_mm, 0.01, 100.0),
-            ("path.max_acceleration_m_s2", self.path.max_acceleration_m_s2, 1e-3, 100.0),
+            (
+                "path.node_spacing_mm",
+                self.path.node_spacing_mm,
+                0.01,
+                100.0,
+            ),
+            (
+                "path.max_acceleration_m_s2",
+                self.path.max_acceleration_m_s2,
+                1e-3,
+                100.0,
+            ),
             ("path.max_jerk_m_s3", self.path.max_jerk_m_s3, 1e-2, 1e4),
         ] {
             if let Some(v) = v {
-                check(src, key, v, |x| (lo..=hi).contains(&x), &format!("{lo} ≤ value ≤ {hi}"))?;
+                check(
+                    src,
+                    key,
+                    v,
+                    |x| (lo..=hi).contains(&x),
+                    &format!("{lo} ≤ value ≤ {hi}"),
+                )?;
             }
         }
         if let Some(c) = &self.compensation {
             if let Some(n) = c.max_iterations {
                 if n > 100 {
-                    return Err(JobError::invalid(src, "compensation.max_iterations", n, "0 ≤ iterations ≤ 100"));
+                    return Err(JobError::invalid(
+                        src,
+                        "compensation.max_iterations",
+                        n,
+                        "0 ≤ iterations ≤ 100",
+                    ));
                 }
             }
             for (key, v, lo, hi) in [
                 ("compensation.relaxation", c.relaxation, 0.05, 1.5),
-                ("compensation.station_spacing_mm", c.station_spacing_mm, 1e-3, 10.0),
+                (
+                    "compensation.station_spacing_mm",
+                    c.station_spacing_mm,
+                    1e-3,
+                    10.0,
+                ),
                 ("compensation.threshold_um", c.threshold_um, 0.1, 10_000.0),
             ] {
                 if let Some(v) = v {
-                    check(src, key, v, |x| (lo..=hi).contains(&x), &format!("{lo} ≤ value ≤ {hi}"))?;
+                    check(
+                        src,
+                        key,
+                        v,
+                        |x| (lo..=hi).contains(&x),
+                        &format!("{lo} ≤ value ≤ {hi}"),
+                    )?;
                 }
             }
         }

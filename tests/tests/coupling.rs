@@ -40,7 +40,16 @@ fn start_set(
     .unwrap();
     let opt = spawn(
         Command::new(bin("optimiser-proc").unwrap())
-            .args(["run", "--quiet", "--prefix", prefix, "--deadline-s", "3"])
+            .args([
+                "run",
+                "--quiet",
+                "--until",
+                "initial",
+                "--prefix",
+                prefix,
+                "--deadline-s",
+                "3",
+            ])
             .arg("--job")
             .arg(job)
             .arg("--out")
@@ -76,7 +85,7 @@ fn a_b_three_processes_end_to_end_and_bit_identical_to_inproc() {
     assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
 
     let out2 = scratch("ab-inproc");
-    run_inproc(&job, &out2, "rigid", cutter_proc::node::DEFAULT_ENGINE).unwrap();
+    run_inproc(&job, &out2, robot_proc::node::DEFAULT_MODEL, cutter_proc::node::DEFAULT_ENGINE).unwrap();
     assert!(
         iox_csv == results_csv(&out2),
         "iceoryx2 and in-process runs must give bit-identical CSV"
@@ -90,7 +99,13 @@ fn c_launcher_swaps_the_cutter() {
         "{} --force-n 0,-120,0",
         bin("const-force-cutter").unwrap().display()
     );
-    let o = launch(&job(SHORT), &out, &["--cutter", &cutter], LIMIT).unwrap();
+    let o = launch(
+        &job(SHORT),
+        &out,
+        &["--cutter", &cutter, "--", "--until", "initial"],
+        LIMIT,
+    )
+    .unwrap();
     assert_eq!(code(&o), Some(0), "{}", stderr(&o));
     let csv = results_csv(&out);
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
@@ -288,7 +303,7 @@ fn g_two_cosimulations_at_once_do_not_interfere() {
     // Each equals the same job run alone in-process.
     for (job, out, tag) in [(&job_a, &oa, "ga-ref"), (&job_b, &ob, "gb-ref")] {
         let r = scratch(tag);
-        run_inproc(job, &r, "rigid", cutter_proc::node::DEFAULT_ENGINE).unwrap();
+        run_inproc(job, &r, robot_proc::node::DEFAULT_MODEL, cutter_proc::node::DEFAULT_ENGINE).unwrap();
         assert!(
             results_csv(out) == results_csv(&r),
             "{tag}: concurrent run differs from a solo run"

@@ -195,7 +195,10 @@ impl IoxTransport {
                 .ok_or_else(|| setup_err("abort subscriber", "every role subscribes to aborts"))?,
         };
         let mut wake: [Option<Notifier<S>>; 3] = [None, None, None];
-        for ch in Channel::ALL.iter().filter(|c| c.publishers().contains(&role)) {
+        for ch in Channel::ALL
+            .iter()
+            .filter(|c| c.publishers().contains(&role))
+        {
             for r in ch.subscribers().iter().filter(|r| **r != role) {
                 if wake[r.index()].is_none() {
                     let wn = wake_service_name(prefix, *r);
@@ -211,7 +214,12 @@ impl IoxTransport {
         Ok(Self {
             role,
             prefix: prefix.to_string(),
-            inner: Some(Inner { ports, listener, wake, node }),
+            inner: Some(Inner {
+                ports,
+                listener,
+                wake,
+                node,
+            }),
         })
     }
 
@@ -352,10 +360,10 @@ impl Transport for IoxTransport {
 
     fn wake(&mut self, peer: Role) -> Result<(), TransportError> {
         match &self.inner().wake[peer.index()] {
-            Some(n) => n
-                .notify()
-                .map(|_| ())
-                .map_err(|e| TransportError::Send { channel: "wake event", reason: format!("{e:?}") }),
+            Some(n) => n.notify().map(|_| ()).map_err(|e| TransportError::Send {
+                channel: "wake event",
+                reason: format!("{e:?}"),
+            }),
             None => Ok(()),
         }
     }

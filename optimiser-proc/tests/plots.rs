@@ -1,0 +1,133 @@
+//! Pins that the three result figures (error along s, distribution, feed profile) are written as SVG and PNG with
+//! readable content (legend text in the SVG, non-trivial PNG) and that bad input is an error, not a panic.
+
+use std::path::PathBuf;
+
+use optimiser_proc::metrics::Histogram;
+use optimiser_proc::plots::{
+    plot_distribution, plot_error_along_s, plot_speed_profile, PlotError, PlotFiles,
+};
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "optimiser-proc-plots-{}-{name}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn check(files: &PlotFiles, labels: &[&str]) {
+    let png = std::fs::metadata(&files.png).expect("png written").len();
+    assert!(png > 5_000, "{} is only {png} bytes", files.png.display());
+    let head = std::fs::read(&files.png).unwrap();
+    assert_eq!(&head[..8], b"\x89PNG\r\n\x1a\n");
+    let svg = std::fs::read_to_string(&files.svg).expect("svg written");
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for l in labels {
+        assert!(
+            svg.contains(l),
+            "{} lacks legend text {l}",
+            files.svg.display()
+        );
+    }
+}
+
+/// ‖e‖(s) of an entry/exit transient: steady error plus decaying peaks at s = 2 mm and 12 mm (m, m).
+fn error_signal(steady: f64, peak: f64) -> Vec<(f64, f64)> {
+    (0..=1400)
+        .map(|k| {
+            let s = k as f64 * 1e-5;
+            let bump = |s0: f64| {
+                if s >= s0 {
+                    peak * (-(s - s0) / 4e-4).exp()
+                } else {
+                    0.0
+                }
+            };
+            (s, steady + bump(2e-3) + bump(12e-3))
+        })
+        .collect()
+}
+
+#[test]
+fn error_along_s_figure() {
+    let dir = out_dir("error");
+    let initial = error_signal(280e-6, 40e-6);
+    let compensated = error_signal(15e-6, 110e-6);
+    let series: [(&str, &[(f64, f64)]); 2] = [("initial", &initial), ("compensated", &compensated)];
+    let files = plot_error_along_s(&dir.join("fig3_error_along_s"), &series, 50e-6).unwrap();
+    assert_eq!(files.svg, dir.join("fig3_error_along_s.svg"));
+    assert_eq!(files.png, dir.join("fig3_error_along_s.png"));
+    check(&files, &["initial", "compensated", "threshold 50"]);
+}
+
+#[test]
+fn distribution_figure() {
+    let dir = out_dir("dist");
+    let um = 1e-6;
+    let initial: Vec<f64> = (0..300).map(|k| (150.0 + k as f64) * um).collect();
+    let compensated: Vec<f64> = (0..300).map(|k| (k as f64 * 0.4) * um).collect();
+    let hi = Histogram::from_values(&initial, 50.0 * um).unwrap();
+    let hc = Histogram::from_values(&compensated, 50.0 * um).unwrap();
+    let files =
+        plot_distribution(&dir.join("fig5"), &[("initial", &hi), ("compensated", &hc)]).unwrap();
+    check(&files, &["initial", "compensated", "50 µm groups"]);
+
+    // Mismatched bin widths are refused.
+    let h20 = Histogram::from_values(&initial, 20.0 * um).unwrap();
+    let err = plot_distribution(&dir.join("bad"), &[("a", &hi), ("b", &h20)]).unwrap_err();
+    assert!(matches!(err, PlotError::InvalidInput { .. }), "{err}");
+    assert!(plot_distribution(&dir.join("none"), &[]).is_err());
+}
+
+#[test]
+fn speed_profile_figure() {
+    let dir = out_dir("speed");
+    let nominal: Vec<(f64, f64)> = (0..=140).map(|k| (k as f64 * 1e-4, 37.5e-3)).collect();
+    let optimised: Vec<(f64, f64)> = nominal
+        .iter()
+        .map(|&(s, f)| {
+            (
+                s,
+                if (1.8e-3..3.5e-3).contains(&s) {
+                    0.6 * f
+                } else {
+                    f
+                },
+            )
+        })
+        .collect();
+    let series: [(&str, &[(f64, f64)]); 2] = [("original", &nominal), ("optimised", &optimised)];
+    let files = plot_speed_profile(&dir.join("nested/fig4a"), &series).unwrap();
+    check(&files, &["original", "optimised", "feed (mm/s)"]);
+}
+
+#[test]
+fn bad_series_are_errors() {
+    let dir = out_dir("bad");
+    let empty: [(&str, &[(f64, f64)]); 1] = [("x", &[])];
+    assert!(matches!(
+        plot_error_along_s(&dir.join("a"), &empty, 50e-6),
+        Err(PlotError::InvalidInput { .. })
+    ));
+    let nan = [(0.0, f64::NAN)];
+    let s: [(&str, &[(f64, f64)]); 1] = [("x", &nan)];
+    assert!(matches!(
+        plot_speed_profile(&dir.join("b"), &s),
+        Err(PlotError::InvalidInput { .. })
+    ));
+    let one = [(1e-3, 2e-5)];
+    let s: [(&str, &[(f64, f64)]); 1] = [("single", &one)];
+    assert!(plot_error_along_s(&dir.join("c"), &s, -1.0).is_err());
+    // A single point is drawable (degenerate ranges are widened).
+    check(
+        &plot_error_along_s(&dir.join("c"), &s, 50e-6).unwrap(),
+        &["single"],
+    );
+    // An unwritable location is an error, not a panic.
+    let blocker = dir.join("file");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(&blocker, b"x").unwrap();
+    assert!(plot_error_along_s(&blocker.join("sub/fig"), &s, 50e-6).is_err());
+}
