@@ -184,3 +184,41 @@ pub fn run_inproc(
     ct.join().map_err(|_| anyhow!("cutter thread panicked"))??;
     Ok(summary)
 }
+
+/// Run the workflow stages (initial + compensation) in-process on a job; returns the summary.
+pub fn run_inproc_stages(
+    job_path: &Path,
+    out: &Path,
+    robot_model: &str,
+    cutter_engine: &str,
+    max_iterations: usize,
+) -> Result<optimiser_proc::stages::Summary> {
+    use optimiser_proc::stages::{prepare_trajectory, Workflow, WorkflowParams};
+    let (job, src) = Job::load(job_path)?;
+    let (traj, _) = prepare_trajectory(&job, &src)?;
+    let robot = robot_proc::node::model_from_job(&job, robot_model)?;
+    let engine = cutter_proc::node::engine_from_job(&job, cutter_engine)?;
+    let [o, r, c] = inproc::inproc_set();
+    let wait = WaitConfig::default();
+    let rt = std::thread::spawn(move || {
+        let mut ep = Endpoint::new(r, wait);
+        serve(&mut ep, &mut robot_proc::node::RobotLoop::new(robot)).map_err(|e| anyhow!("robot: {e}"))
+    });
+    let ct = std::thread::spawn(move || {
+        let mut ep = Endpoint::new(c, wait);
+        serve(&mut ep, &mut cutter_proc::node::CutterLoop { engine }).map_err(|e| anyhow!("cutter: {e}"))
+    });
+    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, wait))?;
+    let mut params = WorkflowParams::from_job(&job);
+    params.compensation.max_iterations = max_iterations;
+    let summary = {
+        let mut wf = Workflow::new(&mut cosim, &job_path.display().to_string(), &job, out, params);
+        let initial = wf.initial(&traj)?;
+        wf.compensated(&initial)?;
+        wf.summary.clone()
+    };
+    cosim.shutdown()?;
+    rt.join().map_err(|_| anyhow!("robot thread panicked"))??;
+    ct.join().map_err(|_| anyhow!("cutter thread panicked"))??;
+    Ok(summary)
+}

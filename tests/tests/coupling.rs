@@ -72,16 +72,21 @@ fn a_b_three_processes_end_to_end_and_bit_identical_to_inproc() {
         assert_eq!(code(x), Some(0), "{name} failed: {}", stderr(x));
     }
     let stdout = String::from_utf8_lossy(&oo.stdout);
-    assert!(stdout.contains("cord error"), "summary printed: {stdout}");
+    assert!(stdout.contains("cord (µm)") && stdout.contains("initial"), "summary printed: {stdout}");
     let iox_csv = results_csv(&out);
-    let rows = iox_csv.lines().count() - 1;
-    assert_eq!(rows, 5335, "one row per step");
+    let (j, src) = ipc_types::job::Job::load(&job).unwrap();
+    let plan = optimiser_proc::workflow::prepare(&j, &src).unwrap();
+    assert_eq!(iox_csv.lines().count() - 1, plan.setpoints.len(), "one row per step");
     // The tool cut: forces and removed volume are non-zero in the middle of the pass.
-    let summary: serde_json_like::Summary = serde_json_like::read(&out.join("summary.json"));
-    assert!(
-        summary.max_force_n > 50.0 && summary.removed_volume_mm3 > 1.0,
-        "{summary:?}"
-    );
+    let header: Vec<&str> = iox_csv.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (fy, cut, vol) = (col("force_y"), col("in_cut"), col("removed_volume"));
+    let rows: Vec<Vec<f64>> =
+        iox_csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert!(rows.iter().map(|r| r[fy].abs()).fold(0.0, f64::max) > 50.0);
+    assert!(rows.iter().filter(|r| r[cut] == 1.0).count() > 1000);
+    let removed: f64 = rows.iter().map(|r| r[vol]).sum();
+    assert!((removed * 1e9 - 60.0).abs() < 3.0, "6 mm × 5 mm × 2 mm block removed: {} mm³", removed * 1e9);
     assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
 
     let out2 = scratch("ab-inproc");
@@ -312,27 +317,3 @@ fn g_two_cosimulations_at_once_do_not_interfere() {
     assert!(leftovers(&pa).is_empty() && leftovers(&pb).is_empty());
 }
 
-/// Minimal reader of the summary fields used here (avoids a JSON dependency in the test crate).
-mod serde_json_like {
-    #[derive(Debug)]
-    pub struct Summary {
-        pub max_force_n: f64,
-        pub removed_volume_mm3: f64,
-    }
-    fn field(text: &str, key: &str) -> f64 {
-        let i = text
-            .find(&format!("\"{key}\""))
-            .unwrap_or_else(|| panic!("{key} in summary"));
-        let rest = &text[i..];
-        let colon = rest.find(':').unwrap();
-        let end = rest[colon + 1..].find([',', '\n', '}']).unwrap();
-        rest[colon + 1..colon + 1 + end].trim().parse().unwrap()
-    }
-    pub fn read(p: &std::path::Path) -> Summary {
-        let t = std::fs::read_to_string(p).unwrap();
-        Summary {
-            max_force_n: field(&t, "max_force_n"),
-            removed_volume_mm3: field(&t, "removed_volume_mm3"),
-        }
-    }
-}
