@@ -46,7 +46,13 @@ pub struct CompensationParams {
 
 impl Default for CompensationParams {
     fn default() -> Self {
-        Self { max_iterations: 6, relaxation: 1.0, min_improvement: 0.01, smoothing: 2e-3, cut_margin: 1e-3 }
+        Self {
+            max_iterations: 6,
+            relaxation: 1.0,
+            min_improvement: 0.01,
+            smoothing: 2e-3,
+            cut_margin: 1e-3,
+        }
     }
 }
 
@@ -90,7 +96,9 @@ pub fn smooth_in_s(s_nodes: &[f64], v: &[Vector3<f64>], width: f64) -> Vec<Vecto
     let n = s_nodes.len();
     (0..n)
         .map(|i| {
-            let half = (width / 2.0).min(s_nodes[i] - s_nodes[0]).min(s_nodes[n - 1] - s_nodes[i]);
+            let half = (width / 2.0)
+                .min(s_nodes[i] - s_nodes[0])
+                .min(s_nodes[n - 1] - s_nodes[i]);
             let (mut sum, mut k) = (Vector3::zeros(), 0.0);
             for j in 0..n {
                 if (s_nodes[j] - s_nodes[i]).abs() <= half + 1e-12 {
@@ -105,7 +113,11 @@ pub fn smooth_in_s(s_nodes: &[f64], v: &[Vector3<f64>], width: f64) -> Vec<Vecto
 
 /// One mirroring update of the trajectory's path from a run's records: δ_i ← δ_i + λ·ē_i for the nodes within
 /// `cut_margin` of the cutting interval, ē the node error smoothed over `smoothing` in s.
-pub fn mirror(traj: &mut Trajectory, recs: &[StepRecord], p: &CompensationParams) -> Result<(), TrajectoryError> {
+pub fn mirror(
+    traj: &mut Trajectory,
+    recs: &[StepRecord],
+    p: &CompensationParams,
+) -> Result<(), TrajectoryError> {
     let range = cut_range(recs).map(|(a, b)| (a - p.cut_margin, b + p.cut_margin));
     match range {
         Some(r) => mirror_in(traj, recs, p, &[r]),
@@ -137,7 +149,13 @@ pub fn mirror_in(
         .iter()
         .zip(&errs)
         .zip(&s_nodes)
-        .map(|((d, e), s)| if sections.iter().any(|(a, b)| s >= a && s <= b) { d + e * relaxation } else { *d })
+        .map(|((d, e), s)| {
+            if sections.iter().any(|(a, b)| s >= a && s <= b) {
+                d + e * relaxation
+            } else {
+                *d
+            }
+        })
         .collect();
     traj.path.set_node_displacements(&d)
 }
@@ -164,7 +182,13 @@ mod tests {
     #[test]
     fn interpolation_in_s_skips_standstill() {
         // Standstill at s = 0 with a large error first: ignored after the first sample.
-        let recs = vec![rec(0.0, 1.0), rec(0.0, 5.0), rec(1.0, 3.0), rec(2.0, 5.0), rec(2.0, 9.0)];
+        let recs = vec![
+            rec(0.0, 1.0),
+            rec(0.0, 5.0),
+            rec(1.0, 3.0),
+            rec(2.0, 5.0),
+            rec(2.0, 9.0),
+        ];
         let e = errors_at(&[-1.0, 0.5, 1.5, 2.0, 3.0], &recs);
         let y: Vec<f64> = e.iter().map(|v| v.y).collect();
         assert_eq!(y, vec![1.0, 2.0, 4.0, 5.0, 5.0]);

@@ -11,7 +11,9 @@ use ipc_types::job::Job;
 use ipc_types::process::{abort_peers, init_tracing, interrupt_flag, print_error};
 use ipc_types::{exit_code, iox::IoxTransport, CosimError, Endpoint, Role, WaitConfig};
 use optimiser_proc::record::write_file;
-use optimiser_proc::stages::{prepare_trajectory, stages_table, StageError, Summary, Workflow, WorkflowParams};
+use optimiser_proc::stages::{
+    prepare_trajectory, stages_table, StageError, Summary, Workflow, WorkflowParams,
+};
 use optimiser_proc::workflow::prepare;
 use optimiser_proc::Cosim;
 
@@ -100,7 +102,9 @@ fn real_main(cli: Cli) -> i32 {
                 return exit_code::BAD_INPUT;
             };
             let job_file = job.display().to_string();
-            let (job, traj) = match Job::load(&job).and_then(|(j, src)| prepare_trajectory(&j, &src).map(|p| (j, p.0))) {
+            let (job, traj) = match Job::load(&job)
+                .and_then(|(j, src)| prepare_trajectory(&j, &src).map(|p| (j, p.0)))
+            {
                 Ok(x) => x,
                 Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
             };
@@ -163,8 +167,15 @@ fn run_stages<T: ipc_types::Transport>(
     quiet: bool,
 ) -> Result<Summary, StageError> {
     let mut wf = Workflow::new(cosim, job_file, job, out, params);
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
-    bar.set_style(ProgressStyle::with_template("{spinner} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new_spinner()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
     bar.enable_steady_tick(Duration::from_millis(200));
     wf.on_run = Box::new(move |r| {
         if quiet {
@@ -186,10 +197,18 @@ fn run_stages<T: ipc_types::Transport>(
     if params.compensate {
         bar.set_message("path compensation (mirroring)");
         let comp = wf.compensated(&initial)?;
-        shown.push(("compensated", comp));
+        shown.push(("compensated", comp.clone()));
+        if params.optimise {
+            bar.set_message("feedrate optimisation in troubled areas");
+            let mut fp = optimiser_proc::stages::FeedrateParams::default();
+            fp.troubled.threshold = params.metrics.threshold_m;
+            let opt = wf.optimised(&comp, &fp)?;
+            shown.push(("optimised", opt));
+        }
     }
     bar.finish_and_clear();
-    let refs: Vec<(&str, &optimiser_proc::stages::Simulated)> = shown.iter().map(|(n, s)| (*n, s)).collect();
+    let refs: Vec<(&str, &optimiser_proc::stages::Simulated)> =
+        shown.iter().map(|(n, s)| (*n, s)).collect();
     wf.plot(&refs)?;
     wf.write_summary()?;
     Ok(wf.summary.clone())

@@ -24,11 +24,17 @@ pub fn tool_orientation(axis: &Vector3<f64>, feed_dir: &Vector3<f64>) -> UnitQua
     let mut x = feed_dir - z * z.dot(feed_dir);
     if x.norm() < 1e-9 {
         // Feed along the tool axis: any normal direction will do; pick one deterministically.
-        x = if z.x.abs() < 0.9 { Vector3::x() - z * z.x } else { Vector3::y() - z * z.y };
+        x = if z.x.abs() < 0.9 {
+            Vector3::x() - z * z.x
+        } else {
+            Vector3::y() - z * z.y
+        };
     }
     let x = x.normalize();
     let y = z.cross(&x);
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])))
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
+        &[x, y, z],
+    )))
 }
 
 /// The job's trajectory: straight pass from `path.start_mm` to `path.end_mm` at v_f = f_z·z·N, from rest to
@@ -72,7 +78,18 @@ pub fn setpoint(n: u64, s: &SetpointSample) -> Setpoint {
 /// Sample a trajectory at dt into a plan.
 pub fn plan_from(traj: &Trajectory, dt: f64) -> Result<Plan, TrajectoryError> {
     let samples = traj.sample(dt)?;
-    let setpoints = samples.iter().enumerate().map(|(n, s)| setpoint(n as u64, s)).collect();
-    let nominal = samples.iter().map(|s| traj.nominal_position_at(s.s)).collect();
-    Ok(Plan { setpoints, nominal, dt })
+    let setpoints = samples
+        .iter()
+        .enumerate()
+        .map(|(n, s)| setpoint(n as u64, s))
+        .collect();
+    let nominal = samples
+        .iter()
+        .map(|s| traj.nominal_position_at(s.s))
+        .collect();
+    Ok(Plan {
+        setpoints,
+        nominal,
+        dt,
+    })
 }

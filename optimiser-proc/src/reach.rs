@@ -9,7 +9,12 @@ use robot_proc::node::{kinematics_from_job, reference_configuration};
 use crate::plan::Plan;
 
 /// Check every `stride`-th setpoint (and the last); the error names the job key of the path and the pose.
-pub fn check_reachable(job: &Job, src: &JobSource, plan: &Plan, stride: usize) -> Result<(), JobError> {
+pub fn check_reachable(
+    job: &Job,
+    src: &JobSource,
+    plan: &Plan,
+    stride: usize,
+) -> Result<(), JobError> {
     let kin = kinematics_from_job(job);
     let mut q = reference_configuration(job);
     let n = plan.setpoints.len();
@@ -27,7 +32,11 @@ pub fn check_reachable(job: &Job, src: &JobSource, plan: &Plan, stride: usize) -
         match kin.ik_nearest(&pose, &q) {
             Ok(sol) => q = sol,
             Err(e) => {
-                let key = if i == 0 { "path.start_mm" } else { "path.end_mm" };
+                let key = if i == 0 {
+                    "path.start_mm"
+                } else {
+                    "path.end_mm"
+                };
                 return Err(JobError::invalid(
                     src,
                     key,

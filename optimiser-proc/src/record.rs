@@ -75,8 +75,25 @@ pub fn run_csv(recs: &[StepRecord]) -> String {
     for r in recs {
         let e = r.error();
         let v = [
-            r.t, r.s, r.feed, r.nominal.x, r.nominal.y, r.nominal.z, r.commanded.x, r.commanded.y, r.commanded.z,
-            r.actual.x, r.actual.y, r.actual.z, e.x, e.y, e.z, e.norm(), r.force.x, r.force.y, r.force.z,
+            r.t,
+            r.s,
+            r.feed,
+            r.nominal.x,
+            r.nominal.y,
+            r.nominal.z,
+            r.commanded.x,
+            r.commanded.y,
+            r.commanded.z,
+            r.actual.x,
+            r.actual.y,
+            r.actual.z,
+            e.x,
+            e.y,
+            e.z,
+            e.norm(),
+            r.force.x,
+            r.force.y,
+            r.force.z,
         ];
         for (i, x) in v.iter().enumerate() {
             if i > 0 {
@@ -171,7 +188,12 @@ mod tests {
     #[test]
     fn cord_and_rms_only_over_cutting_interval() {
         // Errors outside the cut (1 mm) must not count; inside: 3, 4 µm → cord 4, rms sqrt(12.5).
-        let recs = vec![rec(0.0, 1e-3, false), rec(0.1, 3e-6, true), rec(0.2, 4e-6, true), rec(0.3, 1e-3, false)];
+        let recs = vec![
+            rec(0.0, 1e-3, false),
+            rec(0.1, 3e-6, true),
+            rec(0.2, 4e-6, true),
+            rec(0.3, 1e-3, false),
+        ];
         let s = summarise(&recs);
         assert!((s.cord_error_um - 4.0).abs() < 1e-9);
         assert!((s.rms_error_um - 12.5f64.sqrt()).abs() < 1e-9);

@@ -19,7 +19,9 @@ use trajectory::Trajectory;
 
 use crate::compensation::{mirror, CompensationParams};
 use crate::cosim::Cosim;
-use crate::metrics::{stage_metrics, ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics};
+use crate::metrics::{
+    stage_metrics, ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics,
+};
 use crate::plan::{job_trajectory, plan_from, Plan};
 use crate::reach::check_reachable;
 use crate::record::{records, run_csv, write_file, StepRecord};
@@ -87,7 +89,12 @@ impl WorkflowParams {
                 metrics.threshold_m = v * 1e-6;
             }
         }
-        Self { metrics, compensation, compensate: true, optimise: true }
+        Self {
+            metrics,
+            compensation,
+            compensate: true,
+            optimise: true,
+        }
     }
 }
 
@@ -167,25 +174,43 @@ pub struct Workflow<'a, T: Transport> {
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> StageError {
-    StageError::Io { path: path.to_path_buf(), message: e.to_string() }
+    StageError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 /// Error samples of a run's records (error reference: the nominal path at the commanded s).
 pub fn error_samples(recs: &[StepRecord]) -> Vec<ErrorSample> {
-    recs.iter().map(|r| ErrorSample { t: r.t, s: r.s, error: r.error(), in_cut: r.in_cut }).collect()
+    recs.iter()
+        .map(|r| ErrorSample {
+            t: r.t,
+            s: r.s,
+            error: r.error(),
+            in_cut: r.in_cut,
+        })
+        .collect()
 }
 
 /// Plan the job's nominal trajectory and check it before anything runs.
 pub fn prepare_trajectory(job: &Job, src: &JobSource) -> Result<(Trajectory, Plan), JobError> {
-    let traj = job_trajectory(job).map_err(|e| JobError::invalid(src, "path", "(trajectory)", e.to_string()))?;
-    let plan = plan_from(&traj, job.dt()).map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
+    let traj = job_trajectory(job)
+        .map_err(|e| JobError::invalid(src, "path", "(trajectory)", e.to_string()))?;
+    let plan = plan_from(&traj, job.dt())
+        .map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
     check_reachable(job, src, &plan, 50)?;
     Ok((traj, plan))
 }
 
 impl<'a, T: Transport> Workflow<'a, T> {
     /// A workflow writing into `out`.
-    pub fn new(cosim: &'a mut Cosim<T>, job_file: &str, job: &'a Job, out: &Path, params: WorkflowParams) -> Self {
+    pub fn new(
+        cosim: &'a mut Cosim<T>,
+        job_file: &str,
+        job: &'a Job,
+        out: &Path,
+        params: WorkflowParams,
+    ) -> Self {
         let summary = Summary {
             job: job_file.to_string(),
             dt_s: job.dt(),
@@ -199,19 +224,36 @@ impl<'a, T: Transport> Workflow<'a, T> {
             wall_s: 0.0,
             feedrate: None,
         };
-        Self { cosim, job, out: out.to_path_buf(), params, summary, started: Instant::now(), on_run: Box::new(|_| {}) }
+        Self {
+            cosim,
+            job,
+            out: out.to_path_buf(),
+            params,
+            summary,
+            started: Instant::now(),
+            on_run: Box::new(|_| {}),
+        }
     }
 
     /// Simulate a trajectory once and compute its metrics.
-    pub fn simulate(&mut self, traj: &Trajectory, stage: &str, iteration: usize) -> Result<Simulated, StageError> {
+    pub fn simulate(
+        &mut self,
+        traj: &Trajectory,
+        stage: &str,
+        iteration: usize,
+    ) -> Result<Simulated, StageError> {
         let plan = plan_from(traj, self.job.dt())?;
         let t0 = Instant::now();
         let trace = self.cosim.run(&plan.setpoints, plan.dt, |_| {})?;
         let wall_s = t0.elapsed().as_secs_f64();
         let recs = records(&plan, &trace);
         let cycle = (plan.setpoints.len().saturating_sub(1)) as f64 * plan.dt;
-        let metrics = stage_metrics(&error_samples(&recs), cycle, &self.params.metrics)
-            .map_err(|source| StageError::Metrics { stage: stage.to_string(), source })?;
+        let metrics = stage_metrics(&error_samples(&recs), cycle, &self.params.metrics).map_err(
+            |source| StageError::Metrics {
+                stage: stage.to_string(),
+                source,
+            },
+        )?;
         let log = RunLog {
             stage: stage.to_string(),
             iteration,
@@ -223,16 +265,27 @@ impl<'a, T: Transport> Workflow<'a, T> {
         (self.on_run)(&log);
         self.summary.runs.push(log);
         self.summary.co_simulations += 1;
-        Ok(Simulated { trajectory: traj.clone(), plan, records: recs, metrics })
+        Ok(Simulated {
+            trajectory: traj.clone(),
+            plan,
+            records: recs,
+            metrics,
+        })
     }
 
     /// Record a finished stage: its CSV, the summary and the figures.
     pub fn finish_stage(&mut self, name: &str, sim: &Simulated) -> Result<(), StageError> {
         let csv = self.out.join(format!("run_{name}.csv"));
         write_file(&csv, &run_csv(&sim.records)).map_err(|e| io_err(&csv, e))?;
-        self.summary.stages.insert(name.to_string(), sim.metrics.clone());
+        self.summary
+            .stages
+            .insert(name.to_string(), sim.metrics.clone());
         let st = &self.summary.stages;
-        self.summary.gains = Gains::from_stages(st.get("initial"), st.get("compensated"), st.get("optimised"));
+        self.summary.gains = Gains::from_stages(
+            st.get("initial"),
+            st.get("compensated"),
+            st.get("optimised"),
+        );
         self.write_summary()
     }
 
@@ -272,8 +325,8 @@ impl<'a, T: Transport> Workflow<'a, T> {
             let sim = self.simulate(&traj, stage, it)?;
             let csv = self.out.join(format!("run_{stage}_{it:02}.csv"));
             write_file(&csv, &run_csv(&sim.records)).map_err(|e| io_err(&csv, e))?;
-            let improved =
-                sim.metrics.accumulated_error_mm2 < best.metrics.accumulated_error_mm2 * (1.0 - p.min_improvement);
+            let improved = sim.metrics.accumulated_error_mm2
+                < best.metrics.accumulated_error_mm2 * (1.0 - p.min_improvement);
             let better = sim.metrics.accumulated_error_mm2 < best.metrics.accumulated_error_mm2;
             last_recs = sim.records.clone();
             if better {
@@ -299,23 +352,41 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let series: Vec<(String, Vec<(f64, f64)>)> = sims
             .iter()
             .map(|(n, s)| {
-                let pts = s.records.iter().filter(|r| r.in_cut).map(|r| (r.s, r.error().norm())).collect();
+                let pts = s
+                    .records
+                    .iter()
+                    .filter(|r| r.in_cut)
+                    .map(|r| (r.s, r.error().norm()))
+                    .collect();
                 (n.to_string(), pts)
             })
             .collect();
-        let refs: Vec<(&str, &[(f64, f64)])> = series.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
+        let refs: Vec<(&str, &[(f64, f64)])> = series
+            .iter()
+            .map(|(n, p)| (n.as_str(), p.as_slice()))
+            .collect();
         let stem = self.out.join("error_along_s");
         crate::plots::plot_error_along_s(&stem, &refs, self.params.metrics.threshold_m)
             .map_err(|e| io_err(&stem, e))?;
-        let hists: Vec<(&str, &crate::metrics::Histogram)> =
-            sims.iter().map(|(n, s)| (*n, &s.metrics.histogram)).collect();
+        let hists: Vec<(&str, &crate::metrics::Histogram)> = sims
+            .iter()
+            .map(|(n, s)| (*n, &s.metrics.histogram))
+            .collect();
         let stem = self.out.join("error_distribution");
         crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?;
         let feeds: Vec<(String, Vec<(f64, f64)>)> = sims
             .iter()
-            .map(|(n, s)| (n.to_string(), s.plan.setpoints.iter().map(|p| (p.s, p.feed)).collect()))
+            .map(|(n, s)| {
+                (
+                    n.to_string(),
+                    s.plan.setpoints.iter().map(|p| (p.s, p.feed)).collect(),
+                )
+            })
             .collect();
-        let refs: Vec<(&str, &[(f64, f64)])> = feeds.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
+        let refs: Vec<(&str, &[(f64, f64)])> = feeds
+            .iter()
+            .map(|(n, p)| (n.as_str(), p.as_slice()))
+            .collect();
         let stem = self.out.join("speed_profile");
         crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?;
         Ok(())
@@ -343,7 +414,10 @@ pub fn stages_table(s: &Summary) -> String {
         }
     }
     let g = &s.gains;
-    let pct = |v: Option<f64>| v.map(|x| format!("{:.2} %", x * 100.0)).unwrap_or_else(|| "—".into());
+    let pct = |v: Option<f64>| {
+        v.map(|x| format!("{:.2} %", x * 100.0))
+            .unwrap_or_else(|| "—".into())
+    };
     t.push_str(&format!(
         "gains (Table 2)  cord vs initial {}, vs compensated {}; accumulated vs initial {}, vs compensated {}\n",
         pct(g.cord_vs_initial),
@@ -351,6 +425,128 @@ pub fn stages_table(s: &Summary) -> String {
         pct(g.acc_vs_initial),
         pct(g.acc_vs_compensated)
     ));
-    t.push_str(&format!("co-simulations {}, wall time {:.1} s\n", s.co_simulations, s.wall_s));
+    t.push_str(&format!(
+        "co-simulations {}, wall time {:.1} s\n",
+        s.co_simulations, s.wall_s
+    ));
     t
+}
+
+/// Feedrate stage settings (paper §2.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeedrateParams {
+    /// Moving-average window of ‖e‖ in trajectory time (s). Default 0.1 (the paper's "50 to 300" studied range).
+    pub window: f64,
+    /// Troubled-area detection (threshold, padding, merging).
+    pub troubled: crate::feedrate::TroubledAreaParams,
+    /// Feed bounds as fractions of the nominal feed. Default [0.5, 1.5].
+    pub bounds: [f64; 2],
+    /// Mirroring iterations inside each objective evaluation (re-compensation of the sections). Default 2.
+    pub recompensation_iterations: usize,
+    /// Nelder–Mead settings (evaluation budget default 16).
+    pub nelder_mead: crate::feedrate::NelderMeadParams,
+}
+
+impl Default for FeedrateParams {
+    fn default() -> Self {
+        let nelder_mead = crate::feedrate::NelderMeadParams { max_evaluations: 16, ..Default::default() };
+        Self {
+            window: 0.1,
+            troubled: Default::default(),
+            bounds: [0.5, 1.5],
+            recompensation_iterations: 2,
+            nelder_mead,
+        }
+    }
+}
+
+/// What the feedrate stage found and chose (`summary.json` → `feedrate`).
+#[derive(Debug, Clone, Serialize)]
+pub struct FeedrateReport {
+    /// Troubled sections (s in mm, peak error in µm).
+    pub sections: Vec<(f64, f64, f64)>,
+    /// Chosen speed levels (mm/s), one per section.
+    pub levels_mm_s: Vec<f64>,
+    /// Every objective evaluation: levels (mm/s), accumulated error (mm²), cord error (µm).
+    pub evaluations: Vec<(Vec<f64>, f64, f64)>,
+    /// Why the optimiser stopped ("no troubled area" when none was above the threshold).
+    pub stop: String,
+}
+
+impl<'a, T: Transport> Workflow<'a, T> {
+    /// Stage 3: local LSPB levels on the troubled areas of the compensated run, chosen by bounded Nelder–Mead on
+    /// the accumulated error after re-compensating the sections at each evaluation (paper Fig. 2).
+    pub fn optimised(&mut self, compensated: &Simulated, fp: &FeedrateParams) -> Result<Simulated, StageError> {
+        let recs = &compensated.records;
+        let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
+        let s: Vec<f64> = recs.iter().map(|r| r.s).collect();
+        let e: Vec<f64> = recs.iter().map(|r| r.error().norm()).collect();
+        let fe = |e: crate::feedrate::FeedrateError| StageError::Io { path: self.out.clone(), message: e.to_string() };
+        let avg = crate::feedrate::centred_moving_average(&t, &e, fp.window).map_err(fe)?;
+        // Sections only where the speed is at its plateau (not in the start/stop ramps) and the tool cuts.
+        let (a, b) = crate::compensation::cut_range(recs).unwrap_or((0.0, 0.0));
+        let sections = crate::feedrate::troubled_sections(&s, &avg, [a, b], &fp.troubled)
+            .map_err(|e| StageError::Io { path: self.out.clone(), message: e.to_string() })?;
+        let v = self.job.feed_rate();
+        let mut report = FeedrateReport {
+            sections: sections.iter().map(|x| (x.s_a * 1e3, x.s_b * 1e3, x.peak_error * 1e6)).collect(),
+            levels_mm_s: Vec::new(),
+            evaluations: Vec::new(),
+            stop: String::new(),
+        };
+        if sections.is_empty() {
+            report.stop = "no troubled area: the moving-averaged error stays below the threshold".into();
+            self.summary.feedrate = serde_json::to_value(&report).ok();
+            let sim = compensated.clone();
+            self.finish_stage("optimised", &sim)?;
+            return Ok(sim);
+        }
+        let secs: Vec<(f64, f64)> = sections.iter().map(|x| (x.s_a, x.s_b)).collect();
+        let n = secs.len();
+        let lo = vec![fp.bounds[0] * v; n];
+        let hi = vec![fp.bounds[1] * v; n];
+        let x0 = vec![v; n];
+        let penalty = compensated.metrics.accumulated_error_mm2 * 1e3 + 1.0;
+        let mut best: Option<Simulated> = None;
+        let result = crate::feedrate::minimise(
+            |levels: &[f64]| -> Result<(f64, f64), StageError> {
+                let mut traj = compensated.trajectory.clone();
+                let overlays: Vec<trajectory::Overlay> = secs
+                    .iter()
+                    .zip(levels)
+                    .map(|((sa, sb), l)| trajectory::Overlay::inside(*sa, *sb, *l))
+                    .collect();
+                if traj.set_overlays(&overlays).is_err() {
+                    // Section too short for the blends to this level: infeasible point.
+                    return Ok((penalty, f64::NAN));
+                }
+                let k = self.summary.runs.len();
+                let first = self.simulate(&traj, "optimised", k)?;
+                let sim = self.compensate_from(first, "optimised", fp.recompensation_iterations, Some(&secs))?;
+                let f = sim.metrics.accumulated_error_mm2;
+                let cord = sim.metrics.cord_error_um;
+                if best.as_ref().is_none_or(|b| f < b.metrics.accumulated_error_mm2) {
+                    best = Some(sim);
+                }
+                Ok((f, cord))
+            },
+            &x0,
+            &lo,
+            &hi,
+            &fp.nelder_mead,
+        );
+        let res = match result {
+            Ok(r) => r,
+            Err(crate::feedrate::OptimiseError::Objective { error, .. }) => return Err(error),
+            Err(e) => return Err(StageError::Io { path: self.out.clone(), message: format!("{e:?}") }),
+        };
+        report.levels_mm_s = res.x_best.iter().map(|x| x * 1e3).collect();
+        report.evaluations =
+            res.log.iter().map(|ev| (ev.x.iter().map(|x| x * 1e3).collect(), ev.f, ev.extra)).collect();
+        report.stop = format!("{:?} after {} evaluations", res.stop, res.evaluations);
+        self.summary.feedrate = serde_json::to_value(&report).ok();
+        let sim = best.unwrap_or_else(|| compensated.clone());
+        self.finish_stage("optimised", &sim)?;
+        Ok(sim)
+    }
 }

@@ -22,7 +22,9 @@ fn plan_of_the_paper_case() {
     assert!((vmax - v).abs() < 1e-9, "feed reached: {vmax}");
     // TCP +z = world −z.
     let o = sp[1000].orientation;
-    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(o[3], o[0], o[1], o[2]));
+    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        o[3], o[0], o[1], o[2],
+    ));
     assert!((q * nalgebra::Vector3::z() - nalgebra::Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
     // Before compensation the command is the nominal path.
     for (s, nom) in sp.iter().zip(&plan.nominal) {
