@@ -161,6 +161,8 @@ impl IoxTransport {
 
     /// Create the node and every port of `role` under `prefix`.
     pub fn new(prefix: &str, role: Role) -> Result<Self, TransportError> {
+        // iceoryx2 logs its defaults (e.g. "no config file was loaded") on the console; keep only errors.
+        set_log_level(LogLevel::Error);
         let config = config_for(prefix)?;
         // A previous set with this prefix may have been killed: clean what it left.
         let _ = cleanup_dead_nodes(prefix);

@@ -1,0 +1,16 @@
+//! Run a job's initial stage with the three components as threads over the in-process transport and print the
+//! wall time per step — the reference of the transport benchmark (`scripts/bench-transport.sh`).
+
+use std::time::Instant;
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() != 5 {
+        anyhow::bail!("usage: inproc-run JOB OUT_DIR ROBOT_MODEL CUTTER_ENGINE");
+    }
+    let t0 = Instant::now();
+    let s = cosim_tests::run_inproc(args[1].as_ref(), args[2].as_ref(), &args[3], &args[4])?;
+    let total = t0.elapsed().as_secs_f64();
+    println!("inproc steps {} run {:.3} s ({:.2} µs/step), total {:.3} s", s.run.steps, s.wall_s, s.us_per_step, total);
+    Ok(())
+}
