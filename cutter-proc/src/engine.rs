@@ -51,7 +51,10 @@ pub trait CutterEngine: Send {
         Err(CutterError::InvalidParameter {
             name: "stl export".into(),
             value: path.display().to_string(),
-            reason: format!("the {} engine has no workpiece model; use the dexel engine", self.name()),
+            reason: format!(
+                "the {} engine has no workpiece model; use the dexel engine",
+                self.name()
+            ),
         })
     }
 }

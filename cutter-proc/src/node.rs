@@ -45,7 +45,10 @@ pub fn case_from_job(
     let parameters = CuttingParameters {
         spindle_speed: job.spindle_speed(),
         axial_slices: c.axial_slices,
-        sliced_height: c.sliced_height_mm.map(|h| h * 1e-3).unwrap_or_else(|| default_sliced_height(job)),
+        sliced_height: c
+            .sliced_height_mm
+            .map(|h| h * 1e-3)
+            .unwrap_or_else(|| default_sliced_height(job)),
     };
     parameters.validate(&tool)?;
     let stock = StockBox::new(mm3(job.stock.min_mm), mm3(job.stock.max_mm))?;
@@ -82,7 +85,13 @@ fn dexel_from_job(
     if let Some(s) = job.cutting.dexel_spacing_mm {
         p.spacing = s * 1e-3;
     }
-    Ok(Box::new(DexelEngine::new(tool, coefficients, parameters, stock, p)?))
+    Ok(Box::new(DexelEngine::new(
+        tool,
+        coefficients,
+        parameters,
+        stock,
+        p,
+    )?))
 }
 
 /// Default height of the sliced band (m): the stock's extent above the tool tip along the tool axis at the
@@ -99,7 +108,9 @@ pub fn default_sliced_height(job: &Job) -> f64 {
             if i & 4 == 0 { lo[2] } else { hi[2] },
         ];
         // Height above the tip = along −axis (the axis points from the spindle to the tip).
-        let h = -((c[0] - start[0]) * axis[0] + (c[1] - start[1]) * axis[1] + (c[2] - start[2]) * axis[2]);
+        let h = -((c[0] - start[0]) * axis[0]
+            + (c[1] - start[1]) * axis[1]
+            + (c[2] - start[2]) * axis[2]);
         ap = ap.max(h);
     }
     let flute = job.tool.flute_length_mm * 1e-3;

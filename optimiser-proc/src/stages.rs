@@ -449,7 +449,10 @@ pub struct FeedrateParams {
 
 impl Default for FeedrateParams {
     fn default() -> Self {
-        let nelder_mead = crate::feedrate::NelderMeadParams { max_evaluations: 16, ..Default::default() };
+        let nelder_mead = crate::feedrate::NelderMeadParams {
+            max_evaluations: 16,
+            ..Default::default()
+        };
         Self {
             window: 0.1,
             troubled: Default::default(),
@@ -476,26 +479,42 @@ pub struct FeedrateReport {
 impl<'a, T: Transport> Workflow<'a, T> {
     /// Stage 3: local LSPB levels on the troubled areas of the compensated run, chosen by bounded Nelder–Mead on
     /// the accumulated error after re-compensating the sections at each evaluation (paper Fig. 2).
-    pub fn optimised(&mut self, compensated: &Simulated, fp: &FeedrateParams) -> Result<Simulated, StageError> {
+    pub fn optimised(
+        &mut self,
+        compensated: &Simulated,
+        fp: &FeedrateParams,
+    ) -> Result<Simulated, StageError> {
         let recs = &compensated.records;
         let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
         let s: Vec<f64> = recs.iter().map(|r| r.s).collect();
         let e: Vec<f64> = recs.iter().map(|r| r.error().norm()).collect();
-        let fe = |e: crate::feedrate::FeedrateError| StageError::Io { path: self.out.clone(), message: e.to_string() };
+        let fe = |e: crate::feedrate::FeedrateError| StageError::Io {
+            path: self.out.clone(),
+            message: e.to_string(),
+        };
         let avg = crate::feedrate::centred_moving_average(&t, &e, fp.window).map_err(fe)?;
         // Sections only where the speed is at its plateau (not in the start/stop ramps) and the tool cuts.
         let (a, b) = crate::compensation::cut_range(recs).unwrap_or((0.0, 0.0));
-        let sections = crate::feedrate::troubled_sections(&s, &avg, [a, b], &fp.troubled)
-            .map_err(|e| StageError::Io { path: self.out.clone(), message: e.to_string() })?;
+        let sections =
+            crate::feedrate::troubled_sections(&s, &avg, [a, b], &fp.troubled).map_err(|e| {
+                StageError::Io {
+                    path: self.out.clone(),
+                    message: e.to_string(),
+                }
+            })?;
         let v = self.job.feed_rate();
         let mut report = FeedrateReport {
-            sections: sections.iter().map(|x| (x.s_a * 1e3, x.s_b * 1e3, x.peak_error * 1e6)).collect(),
+            sections: sections
+                .iter()
+                .map(|x| (x.s_a * 1e3, x.s_b * 1e3, x.peak_error * 1e6))
+                .collect(),
             levels_mm_s: Vec::new(),
             evaluations: Vec::new(),
             stop: String::new(),
         };
         if sections.is_empty() {
-            report.stop = "no troubled area: the moving-averaged error stays below the threshold".into();
+            report.stop =
+                "no troubled area: the moving-averaged error stays below the threshold".into();
             self.summary.feedrate = serde_json::to_value(&report).ok();
             let sim = compensated.clone();
             self.finish_stage("optimised", &sim)?;
@@ -522,10 +541,18 @@ impl<'a, T: Transport> Workflow<'a, T> {
                 }
                 let k = self.summary.runs.len();
                 let first = self.simulate(&traj, "optimised", k)?;
-                let sim = self.compensate_from(first, "optimised", fp.recompensation_iterations, Some(&secs))?;
+                let sim = self.compensate_from(
+                    first,
+                    "optimised",
+                    fp.recompensation_iterations,
+                    Some(&secs),
+                )?;
                 let f = sim.metrics.accumulated_error_mm2;
                 let cord = sim.metrics.cord_error_um;
-                if best.as_ref().is_none_or(|b| f < b.metrics.accumulated_error_mm2) {
+                if best
+                    .as_ref()
+                    .is_none_or(|b| f < b.metrics.accumulated_error_mm2)
+                {
                     best = Some(sim);
                 }
                 Ok((f, cord))
@@ -538,11 +565,19 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let res = match result {
             Ok(r) => r,
             Err(crate::feedrate::OptimiseError::Objective { error, .. }) => return Err(error),
-            Err(e) => return Err(StageError::Io { path: self.out.clone(), message: format!("{e:?}") }),
+            Err(e) => {
+                return Err(StageError::Io {
+                    path: self.out.clone(),
+                    message: format!("{e:?}"),
+                })
+            }
         };
         report.levels_mm_s = res.x_best.iter().map(|x| x * 1e3).collect();
-        report.evaluations =
-            res.log.iter().map(|ev| (ev.x.iter().map(|x| x * 1e3).collect(), ev.f, ev.extra)).collect();
+        report.evaluations = res
+            .log
+            .iter()
+            .map(|ev| (ev.x.iter().map(|x| x * 1e3).collect(), ev.f, ev.extra))
+            .collect();
         report.stop = format!("{:?} after {} evaluations", res.stop, res.evaluations);
         self.summary.feedrate = serde_json::to_value(&report).ok();
         let sim = best.unwrap_or_else(|| compensated.clone());

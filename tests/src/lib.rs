@@ -202,17 +202,25 @@ pub fn run_inproc_stages(
     let wait = WaitConfig::default();
     let rt = std::thread::spawn(move || {
         let mut ep = Endpoint::new(r, wait);
-        serve(&mut ep, &mut robot_proc::node::RobotLoop::new(robot)).map_err(|e| anyhow!("robot: {e}"))
+        serve(&mut ep, &mut robot_proc::node::RobotLoop::new(robot))
+            .map_err(|e| anyhow!("robot: {e}"))
     });
     let ct = std::thread::spawn(move || {
         let mut ep = Endpoint::new(c, wait);
-        serve(&mut ep, &mut cutter_proc::node::CutterLoop { engine }).map_err(|e| anyhow!("cutter: {e}"))
+        serve(&mut ep, &mut cutter_proc::node::CutterLoop { engine })
+            .map_err(|e| anyhow!("cutter: {e}"))
     });
     let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, wait))?;
     let mut params = WorkflowParams::from_job(&job);
     params.compensation.max_iterations = max_iterations;
     let summary = {
-        let mut wf = Workflow::new(&mut cosim, &job_path.display().to_string(), &job, out, params);
+        let mut wf = Workflow::new(
+            &mut cosim,
+            &job_path.display().to_string(),
+            &job,
+            out,
+            params,
+        );
         let initial = wf.initial(&traj)?;
         wf.compensated(&initial)?;
         wf.summary.clone()

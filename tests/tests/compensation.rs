@@ -7,13 +7,26 @@ use cosim_tests::*;
 #[test]
 fn mirroring_converges_on_the_short_case() {
     let out = scratch("comp");
-    let s = run_inproc_stages(&job("tests/jobs/short.toml"), &out, "flexible", "analytic", 3).unwrap();
+    let s = run_inproc_stages(
+        &job("tests/jobs/short.toml"),
+        &out,
+        "flexible",
+        "analytic",
+        3,
+    )
+    .unwrap();
     let acc: Vec<f64> = s.runs.iter().map(|r| r.accumulated_error_mm2).collect();
     assert!(acc.len() >= 2, "{acc:?}");
-    assert!(acc[1] < 0.5 * acc[0], "first mirroring iteration halves the accumulated error at least: {acc:?}");
+    assert!(
+        acc[1] < 0.5 * acc[0],
+        "first mirroring iteration halves the accumulated error at least: {acc:?}"
+    );
     let initial = &s.stages["initial"];
     let comp = &s.stages["compensated"];
-    assert!(comp.accumulated_error_mm2 < 0.2 * initial.accumulated_error_mm2, "{acc:?}");
+    assert!(
+        comp.accumulated_error_mm2 < 0.2 * initial.accumulated_error_mm2,
+        "{acc:?}"
+    );
     assert!(comp.cord_error_um < initial.cord_error_um);
     let g = s.gains.acc_vs_initial.unwrap();
     assert!(g > 0.8, "gain {g}");

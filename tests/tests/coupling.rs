@@ -72,25 +72,45 @@ fn a_b_three_processes_end_to_end_and_bit_identical_to_inproc() {
         assert_eq!(code(x), Some(0), "{name} failed: {}", stderr(x));
     }
     let stdout = String::from_utf8_lossy(&oo.stdout);
-    assert!(stdout.contains("cord (µm)") && stdout.contains("initial"), "summary printed: {stdout}");
+    assert!(
+        stdout.contains("cord (µm)") && stdout.contains("initial"),
+        "summary printed: {stdout}"
+    );
     let iox_csv = results_csv(&out);
     let (j, src) = ipc_types::job::Job::load(&job).unwrap();
     let plan = optimiser_proc::workflow::prepare(&j, &src).unwrap();
-    assert_eq!(iox_csv.lines().count() - 1, plan.setpoints.len(), "one row per step");
+    assert_eq!(
+        iox_csv.lines().count() - 1,
+        plan.setpoints.len(),
+        "one row per step"
+    );
     // The tool cut: forces and removed volume are non-zero in the middle of the pass.
     let header: Vec<&str> = iox_csv.lines().next().unwrap().split(',').collect();
     let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
     let (fy, cut, vol) = (col("force_y"), col("in_cut"), col("removed_volume"));
-    let rows: Vec<Vec<f64>> =
-        iox_csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = iox_csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     assert!(rows.iter().map(|r| r[fy].abs()).fold(0.0, f64::max) > 50.0);
     assert!(rows.iter().filter(|r| r[cut] == 1.0).count() > 1000);
     let removed: f64 = rows.iter().map(|r| r[vol]).sum();
-    assert!((removed * 1e9 - 60.0).abs() < 3.0, "6 mm × 5 mm × 2 mm block removed: {} mm³", removed * 1e9);
+    assert!(
+        (removed * 1e9 - 60.0).abs() < 3.0,
+        "6 mm × 5 mm × 2 mm block removed: {} mm³",
+        removed * 1e9
+    );
     assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
 
     let out2 = scratch("ab-inproc");
-    run_inproc(&job, &out2, robot_proc::node::DEFAULT_MODEL, cutter_proc::node::DEFAULT_ENGINE).unwrap();
+    run_inproc(
+        &job,
+        &out2,
+        robot_proc::node::DEFAULT_MODEL,
+        cutter_proc::node::DEFAULT_ENGINE,
+    )
+    .unwrap();
     assert!(
         iox_csv == results_csv(&out2),
         "iceoryx2 and in-process runs must give bit-identical CSV"
@@ -308,7 +328,13 @@ fn g_two_cosimulations_at_once_do_not_interfere() {
     // Each equals the same job run alone in-process.
     for (job, out, tag) in [(&job_a, &oa, "ga-ref"), (&job_b, &ob, "gb-ref")] {
         let r = scratch(tag);
-        run_inproc(job, &r, robot_proc::node::DEFAULT_MODEL, cutter_proc::node::DEFAULT_ENGINE).unwrap();
+        run_inproc(
+            job,
+            &r,
+            robot_proc::node::DEFAULT_MODEL,
+            cutter_proc::node::DEFAULT_ENGINE,
+        )
+        .unwrap();
         assert!(
             results_csv(out) == results_csv(&r),
             "{tag}: concurrent run differs from a solo run"
@@ -316,4 +342,3 @@ fn g_two_cosimulations_at_once_do_not_interfere() {
     }
     assert!(leftovers(&pa).is_empty() && leftovers(&pb).is_empty());
 }
-

@@ -11,6 +11,9 @@ fn main() -> anyhow::Result<()> {
     let t0 = Instant::now();
     let s = cosim_tests::run_inproc(args[1].as_ref(), args[2].as_ref(), &args[3], &args[4])?;
     let total = t0.elapsed().as_secs_f64();
-    println!("inproc steps {} run {:.3} s ({:.2} µs/step), total {:.3} s", s.run.steps, s.wall_s, s.us_per_step, total);
+    println!(
+        "inproc steps {} run {:.3} s ({:.2} µs/step), total {:.3} s",
+        s.run.steps, s.wall_s, s.us_per_step, total
+    );
     Ok(())
 }
