@@ -55,6 +55,23 @@ pub enum Command {
         #[arg(long)]
         model: Option<String>,
     },
+    /// Analyse the flexible model at a joint configuration (default: the job's reference configuration): TCP
+    /// pose, 6×6 Cartesian stiffness and compliance, natural frequencies and damping ratios with the dominant
+    /// DOF of each mode, static deflection under a TCP wrench, mass matrix.
+    Analyse {
+        /// Job file (TOML): robot placement and tool offset.
+        #[arg(long)]
+        job: PathBuf,
+        /// Joint configuration (deg), six comma-separated values.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        q_deg: Option<Vec<f64>>,
+        /// TCP force (N, world) for the static deflection: fx,fy,fz.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        force_n: Option<Vec<f64>>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Remove what dead processes of a co-simulation left in shared memory.
     Cleanup {
         /// Service prefix of the process set.

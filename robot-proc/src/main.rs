@@ -153,6 +153,12 @@ fn real_main(cli: Cli) -> i32 {
             }
             exit_code::OK
         }
+        Command::Analyse {
+            job,
+            q_deg,
+            force_n,
+            json,
+        } => analyse(&job, q_deg, force_n, json),
         Command::Cleanup { prefix } => match ipc_types::iox::cleanup_dead_nodes(&prefix) {
             Ok(n) => {
                 let files = ipc_types::iox::remove_domain_files_if_unused(&prefix);
@@ -165,4 +171,112 @@ fn real_main(cli: Cli) -> i32 {
             Err(e) => fail(None, exit_code::BAD_INPUT, &e),
         },
     }
+}
+
+fn analyse(
+    job: &std::path::Path,
+    q_deg: Option<Vec<f64>>,
+    force_n: Option<Vec<f64>>,
+    json: bool,
+) -> i32 {
+    let (job, _) = match Job::load(job) {
+        Ok(j) => j,
+        Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+    };
+    let q: [f64; 6] = match q_deg {
+        None => robot_proc::node::reference_configuration(&job),
+        Some(v) if v.len() == 6 && v.iter().all(|x| x.is_finite()) => {
+            [v[0], v[1], v[2], v[3], v[4], v[5]].map(f64::to_radians)
+        }
+        Some(v) => {
+            eprintln!("robot-proc: error: --q-deg needs 6 finite values, got {v:?}");
+            return exit_code::BAD_INPUT;
+        }
+    };
+    let wrench = match force_n {
+        None => None,
+        Some(f) if f.len() == 3 && f.iter().all(|x| x.is_finite()) => Some(robot_proc::Wrench {
+            force: nalgebra::Vector3::new(f[0], f[1], f[2]),
+            moment: nalgebra::Vector3::zeros(),
+        }),
+        Some(f) => {
+            eprintln!("robot-proc: error: --force-n needs 3 finite values, got {f:?}");
+            return exit_code::BAD_INPUT;
+        }
+    };
+    let model = match robot_proc::node::flexible_model_from_job(&job) {
+        Ok(m) => m,
+        Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+    };
+    let a = match robot_proc::flexible::analyse(&model, &q, wrench.as_ref()) {
+        Ok(a) => a,
+        Err(e) => return fail(None, exit_code::RUN_FAILED, &e),
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&a).unwrap_or_default());
+        return exit_code::OK;
+    }
+    let p = a.tcp_position_m;
+    println!(
+        "joints (deg)        {:?}",
+        a.joint_deg.map(|v| (v * 1e3).round() / 1e3)
+    );
+    println!(
+        "TCP (mm)            ({:.2}, {:.2}, {:.2})",
+        p[0] * 1e3,
+        p[1] * 1e3,
+        p[2] * 1e3
+    );
+    let g = a.gravity_sag_m;
+    println!(
+        "gravity sag (mm)    ({:.3}, {:.3}, {:.3})",
+        g[0] * 1e3,
+        g[1] * 1e3,
+        g[2] * 1e3
+    );
+    let k = a.translational_stiffness_n_per_um;
+    println!(
+        "TCP stiffness x/y/z {:.3} / {:.3} / {:.3} N/µm (1/C_ii, world)",
+        k[0], k[1], k[2]
+    );
+    println!("compliance (µm/N, µrad/N·m), rows/cols x y z rx ry rz:");
+    for row in &a.compliance {
+        println!(
+            "  {}",
+            row.iter()
+                .map(|v| format!("{:>10.4}", v * 1e6))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    println!(
+        "{:<6} {:>10} {:>9}  dominant DOF",
+        "mode", "f (Hz)", "ζ (%)"
+    );
+    for (i, m) in a.modes.iter().enumerate().take(10) {
+        println!(
+            "{:<6} {:>10.2} {:>9.2}  {} ({:.0} %)",
+            i + 1,
+            m.frequency_hz,
+            m.damping_ratio * 100.0,
+            m.dominant_dof,
+            m.dominant_energy_share * 100.0
+        );
+    }
+    if let Some(d) = &a.deflection {
+        let t = d.translation_m;
+        println!(
+            "deflection (µm)     ({:.2}, {:.2}, {:.2}) under F = {:?} N",
+            t[0] * 1e6,
+            t[1] * 1e6,
+            t[2] * 1e6,
+            d.force_n
+        );
+    }
+    println!(
+        "mass matrix: {}×{} (use --json)",
+        a.mass_matrix.len(),
+        a.mass_matrix.first().map_or(0, |r| r.len())
+    );
+    exit_code::OK
 }

@@ -211,13 +211,23 @@ pub fn run_standalone(
     Ok(out)
 }
 
+/// The flexible TX200 model (bundled `models/tx200.toml`) placed as the job says.
+pub fn flexible_model_from_job(job: &Job) -> Result<crate::flexible::FlexibleModel, RobotError> {
+    let kin = kinematics_from_job(job);
+    let mut m = crate::flexible::FlexibleModel::tx200_default()?;
+    m.world_from_base = *kin.world_from_frame0();
+    m.flange_from_tcp = *kin.flange_from_tcp();
+    m.home = nalgebra::Vector6::from(reference_configuration(job));
+    Ok(m)
+}
+
 /// The flexible TX200 (bundled model file `models/tx200.toml`) placed as the job says.
 fn flexible_from_job(
     kin: Kinematics,
     q_ref: [f64; 6],
 ) -> Result<Box<dyn RobotSimulator>, RobotError> {
     let mut m = crate::flexible::FlexibleModel::tx200_default()?;
-    m.world_from_base = *kin.world_from_base();
+    m.world_from_base = *kin.world_from_frame0();
     m.flange_from_tcp = *kin.flange_from_tcp();
     m.home = nalgebra::Vector6::from(q_ref);
     let robot =
