@@ -45,6 +45,17 @@ pub enum Command {
         /// Last stage to run: initial, compensated or optimised.
         #[arg(long, default_value = "optimised")]
         until: String,
+        /// Moving-average window(s) of the troubled-area detection (ms of trajectory time). Several values run the
+        /// window-size study (paper §3): one feedrate optimisation per window, tabulated in window_study.csv; the
+        /// best becomes the optimised stage.
+        #[arg(long, value_delimiter = ',', default_value = "100")]
+        windows_ms: Vec<f64>,
+        /// Feed bounds of the local levels as fractions of the nominal feed: lo,hi.
+        #[arg(long, value_delimiter = ',', default_value = "0.5,1.5")]
+        feed_bounds: Vec<f64>,
+        /// Objective evaluations allowed to Nelder–Mead.
+        #[arg(long, default_value_t = 16)]
+        max_evaluations: usize,
     },
     /// Validate a job (schema, ranges, reachability) without running anything.
     Check {

@@ -78,7 +78,37 @@ fn real_main(cli: Cli) -> i32 {
             spin_us,
             quiet,
             until,
+            windows_ms,
+            feed_bounds,
+            max_evaluations,
         } => {
+            if windows_ms.is_empty()
+                || windows_ms
+                    .iter()
+                    .any(|w| !(w.is_finite() && *w >= 0.0 && *w <= 10_000.0))
+            {
+                eprintln!("optimiser-proc: error: --windows-ms {windows_ms:?}: each window must be in [0, 10000] ms");
+                return exit_code::BAD_INPUT;
+            }
+            if feed_bounds.len() != 2
+                || !(feed_bounds[0] > 0.0
+                    && feed_bounds[0] <= 1.0
+                    && feed_bounds[1] >= 1.0
+                    && feed_bounds[1] <= 5.0)
+            {
+                eprintln!("optimiser-proc: error: --feed-bounds {feed_bounds:?}: need lo,hi with 0 < lo ≤ 1 ≤ hi ≤ 5");
+                return exit_code::BAD_INPUT;
+            }
+            if !(1..=10_000).contains(&max_evaluations) {
+                eprintln!(
+                    "optimiser-proc: error: --max-evaluations {max_evaluations}: allowed 1..=10000"
+                );
+                return exit_code::BAD_INPUT;
+            }
+            let mut fp = optimiser_proc::stages::FeedrateParams::default();
+            fp.bounds = [feed_bounds[0], feed_bounds[1]];
+            fp.nelder_mead.max_evaluations = max_evaluations;
+            let windows: Vec<f64> = windows_ms.iter().map(|w| w * 1e-3).collect();
             if let Err(e) = ipc_types::names::validate_prefix(&prefix) {
                 eprintln!("optimiser-proc: error: {e}");
                 return exit_code::BAD_INPUT;
@@ -131,7 +161,13 @@ fn real_main(cli: Cli) -> i32 {
             let mut params = WorkflowParams::from_job(&job);
             params.compensate = last >= 1;
             params.optimise = last >= 2;
-            let result = run_stages(&mut cosim, &job_file, &job, &traj, &out, params, quiet);
+            let opts = RunOptions {
+                params,
+                quiet,
+                feedrate: fp,
+                windows,
+            };
+            let result = run_stages(&mut cosim, &job_file, &job, &traj, &out, &opts);
             match result {
                 Ok(summary) => {
                     print!("{}", stages_table(&summary));
@@ -156,6 +192,14 @@ fn real_main(cli: Cli) -> i32 {
     }
 }
 
+/// What `run` does beyond the job.
+struct RunOptions {
+    params: WorkflowParams,
+    quiet: bool,
+    feedrate: optimiser_proc::stages::FeedrateParams,
+    windows: Vec<f64>,
+}
+
 /// The stages up to `params`' last one, with progress lines on stderr.
 fn run_stages<T: ipc_types::Transport>(
     cosim: &mut Cosim<T>,
@@ -163,9 +207,10 @@ fn run_stages<T: ipc_types::Transport>(
     job: &Job,
     traj: &trajectory::Trajectory,
     out: &std::path::Path,
-    params: WorkflowParams,
-    quiet: bool,
+    opts: &RunOptions,
 ) -> Result<Summary, StageError> {
+    let (params, quiet, windows) = (opts.params, opts.quiet, &opts.windows);
+    let mut fp = opts.feedrate;
     let mut wf = Workflow::new(cosim, job_file, job, out, params);
     let bar = if quiet {
         ProgressBar::hidden()
@@ -200,9 +245,13 @@ fn run_stages<T: ipc_types::Transport>(
         shown.push(("compensated", comp.clone()));
         if params.optimise {
             bar.set_message("feedrate optimisation in troubled areas");
-            let mut fp = optimiser_proc::stages::FeedrateParams::default();
             fp.troubled.threshold = params.metrics.threshold_m;
-            let opt = wf.optimised(&comp, &fp)?;
+            let opt = if windows.len() > 1 {
+                wf.window_study(&comp, &fp, windows)?.0
+            } else {
+                fp.window = windows[0];
+                wf.optimised(&comp, &fp)?
+            };
             shown.push(("optimised", opt));
         }
     }

@@ -154,6 +154,9 @@ pub struct Summary {
     /// Feedrate stage details, once it ran.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub feedrate: Option<serde_json::Value>,
+    /// Window-size study, when more than one window was given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub window_study: Option<Vec<WindowStudyRow>>,
 }
 
 /// The workflow's state: the connection, the results folder and what was produced so far.
@@ -194,8 +197,7 @@ pub fn error_samples(recs: &[StepRecord]) -> Vec<ErrorSample> {
 
 /// Plan the job's nominal trajectory and check it before anything runs.
 pub fn prepare_trajectory(job: &Job, src: &JobSource) -> Result<(Trajectory, Plan), JobError> {
-    let traj = job_trajectory(job)
-        .map_err(|e| JobError::invalid(src, "path", "(trajectory)", e.to_string()))?;
+    let traj = job_trajectory(job).map_err(|e| crate::plan::trajectory_job_error(job, src, e))?;
     let plan = plan_from(&traj, job.dt())
         .map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
     check_reachable(job, src, &plan, 50)?;
@@ -223,6 +225,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             co_simulations: 0,
             wall_s: 0.0,
             feedrate: None,
+            window_study: None,
         };
         Self {
             cosim,
@@ -583,5 +586,122 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let sim = best.unwrap_or_else(|| compensated.clone());
         self.finish_stage("optimised", &sim)?;
         Ok(sim)
+    }
+}
+
+/// One row of the window-size study (paper §3).
+#[derive(Debug, Clone, Serialize)]
+pub struct WindowStudyRow {
+    /// Moving-average window (ms of trajectory time).
+    pub window_ms: f64,
+    /// Troubled sections found.
+    pub sections: usize,
+    /// Cord error after the feedrate stage (µm).
+    pub cord_error_um: f64,
+    /// Accumulated error after the feedrate stage (mm²).
+    pub accumulated_error_mm2: f64,
+    /// Share of stations below the threshold.
+    pub share_below_threshold: f64,
+    /// Cycle time (s).
+    pub cycle_time_s: f64,
+}
+
+impl<'a, T: Transport> Workflow<'a, T> {
+    /// The feedrate stage for each window; the best (lowest accumulated error) becomes the `optimised` stage.
+    pub fn window_study(
+        &mut self,
+        compensated: &Simulated,
+        fp: &FeedrateParams,
+        windows_s: &[f64],
+    ) -> Result<(Simulated, Vec<WindowStudyRow>), StageError> {
+        let mut rows = Vec::new();
+        let mut best: Option<(Simulated, Option<serde_json::Value>)> = None;
+        for &w in windows_s {
+            let p = FeedrateParams { window: w, ..*fp };
+            let sim = self.optimised(compensated, &p)?;
+            let report = self.summary.feedrate.clone();
+            let sections = report
+                .as_ref()
+                .and_then(|r| r["sections"].as_array().map(|a| a.len()))
+                .unwrap_or(0);
+            rows.push(WindowStudyRow {
+                window_ms: w * 1e3,
+                sections,
+                cord_error_um: sim.metrics.cord_error_um,
+                accumulated_error_mm2: sim.metrics.accumulated_error_mm2,
+                share_below_threshold: sim.metrics.share_below_threshold,
+                cycle_time_s: sim.metrics.cycle_time_s,
+            });
+            if best.as_ref().is_none_or(|(b, _)| {
+                sim.metrics.accumulated_error_mm2 < b.metrics.accumulated_error_mm2
+            }) {
+                best = Some((sim, report));
+            }
+        }
+        let (sim, report) = best.ok_or_else(|| StageError::Io {
+            path: self.out.clone(),
+            message: "the window study needs at least one window".into(),
+        })?;
+        self.summary.feedrate = report;
+        self.summary.window_study = Some(rows.clone());
+        self.finish_stage("optimised", &sim)?;
+        let mut csv = String::from("window_ms,sections,cord_error_um,accumulated_error_mm2,share_below_threshold,cycle_time_s\n");
+        for r in &rows {
+            csv.push_str(&format!(
+                "{},{},{},{},{},{}\n",
+                r.window_ms,
+                r.sections,
+                r.cord_error_um,
+                r.accumulated_error_mm2,
+                r.share_below_threshold,
+                r.cycle_time_s
+            ));
+        }
+        let p = self.out.join("window_study.csv");
+        write_file(&p, &csv).map_err(|e| io_err(&p, e))?;
+        Ok((sim, rows))
+    }
+
+    /// Export the corrected program of a stage: `corrected.nc` (G-code, compensated node positions, one G1 per
+    /// node with the feed F of the final speed profile at that node, mm and mm/min) and `corrected_setpoints.csv`
+    /// (the commanded TCP poses at every time step, `ipc_types::csv` setpoint columns) — what goes to the robot.
+    pub fn export(&self, sim: &Simulated) -> Result<(), StageError> {
+        let traj = &sim.trajectory;
+        let mut g = String::new();
+        g.push_str(&format!(
+            "(corrected program of {} — compensated path and optimised feed)\n",
+            self.summary.job
+        ));
+        g.push_str("(units mm and mm/min; program frame = robot base frame)\nG21 G90 G17\n");
+        let nodes = traj.path.nodes();
+        let s_nodes = traj.path.node_abscissae();
+        for (i, (h, s)) in nodes.iter().zip(s_nodes).enumerate() {
+            let p = h.translation.vector * 1e3;
+            if i == 0 {
+                g.push_str(&format!("G0 X{:.4} Y{:.4} Z{:.4}\n", p.x, p.y, p.z));
+            } else {
+                // Feed of the section ending at this node: the profile's speed in the middle of the section.
+                let sm = 0.5 * (s_nodes[i - 1] + s);
+                let fm = traj.profile.speed_at(sm) * 60e3;
+                g.push_str(&format!(
+                    "G1 X{:.4} Y{:.4} Z{:.4} F{:.1}\n",
+                    p.x,
+                    p.y,
+                    p.z,
+                    fm.max(1.0)
+                ));
+            }
+        }
+        g.push_str("M30\n");
+        let p = self.out.join("corrected.nc");
+        write_file(&p, &g).map_err(|e| io_err(&p, e))?;
+        let mut csv = String::from(ipc_types::csv::SETPOINT_COLUMNS);
+        csv.push('\n');
+        for sp in &sim.plan.setpoints {
+            csv.push_str(&ipc_types::csv::setpoint_row(sp));
+            csv.push('\n');
+        }
+        let p = self.out.join("corrected_setpoints.csv");
+        write_file(&p, &csv).map_err(|e| io_err(&p, e))
     }
 }

@@ -34,3 +34,55 @@ fn mirroring_converges_on_the_short_case() {
         assert!(out.join(f).exists(), "{f} written");
     }
 }
+
+/// ‖mean e‖ over the middle third of the cutting interval of a run CSV: the quasi-static (steady-state)
+/// deflection of the cut; the vibration of the low modes averages out.
+fn steady_state_error(path: &std::path::Path) -> f64 {
+    let text = std::fs::read_to_string(path).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (ex, cut) = (col("error_x"), col("in_cut"));
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let a = rows.iter().position(|r| r[cut] == 1.0).unwrap();
+    let b = rows.iter().rposition(|r| r[cut] == 1.0).unwrap();
+    let (lo, hi) = (a + (b - a) / 3, a + 2 * (b - a) / 3);
+    let mean: Vec<f64> = (0..3)
+        .map(|k| rows[lo..hi].iter().map(|r| r[ex + k]).sum::<f64>() / (hi - lo) as f64)
+        .collect();
+    (mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]).sqrt()
+}
+
+#[test]
+fn mirroring_converges_monotonically_on_the_steady_state_error() {
+    // Under-relaxed (λ = 0.6) so that several iterations are needed and the monotone decrease is visible.
+    let out = scratch("comp-ss");
+    let text = std::fs::read_to_string(job("tests/jobs/short.toml")).unwrap();
+    let jp = out.join("relaxed.toml");
+    std::fs::write(
+        &jp,
+        text.replace("[path]", "[compensation]\nrelaxation = 0.6\n\n[path]"),
+    )
+    .unwrap();
+    let s = run_inproc_stages(&jp, &out, "flexible", "analytic", 3).unwrap();
+    let mut e = vec![steady_state_error(&out.join("run_initial.csv"))];
+    for it in 1..s.runs.len() {
+        e.push(steady_state_error(
+            &out.join(format!("run_compensated_{it:02}.csv")),
+        ));
+    }
+    assert!(e.len() >= 3, "at least two mirroring iterations ran: {e:?}");
+    for w in e.windows(2) {
+        assert!(
+            w[1] < w[0],
+            "steady-state error decreases at every iteration: {e:?}"
+        );
+    }
+    assert!(
+        e[e.len() - 1] < 0.15 * e[0],
+        "≥ 85 % of the steady-state error removed: {e:?}"
+    );
+}
