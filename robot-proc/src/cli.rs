@@ -30,6 +30,13 @@ pub enum Command {
         /// Robot model: flexible or rigid (default: the job's robot.model, else flexible).
         #[arg(long)]
         model: Option<String>,
+        /// Flexible-model file (TOML, schema of the bundled robot-proc/models/tx200.toml) instead of the bundled
+        /// TX200: a different robot = a different file. Its MDH table, inertias, payload mass, stiffness,
+        /// damping and gravity are used; its base, payload.tcp_* and home_deg are replaced by the job's
+        /// robot.base_*, robot.tool_offset_mm and robot.reference_configuration_deg (frame 0 = job base with
+        /// the TX200 shoulder height). Malformed or physically impossible file → exit 2 naming the entry.
+        #[arg(long, value_name = "PATH")]
+        model_file: Option<PathBuf>,
         /// Deadline for a peer's message during a run (s).
         #[arg(long, default_value_t = 5.0)]
         deadline_s: f64,
@@ -54,6 +61,13 @@ pub enum Command {
         /// Robot model: flexible or rigid.
         #[arg(long)]
         model: Option<String>,
+        /// Flexible-model file (TOML, schema of the bundled robot-proc/models/tx200.toml) instead of the bundled
+        /// TX200: a different robot = a different file. Its MDH table, inertias, payload mass, stiffness,
+        /// damping and gravity are used; its base, payload.tcp_* and home_deg are replaced by the job's
+        /// robot.base_*, robot.tool_offset_mm and robot.reference_configuration_deg (frame 0 = job base with
+        /// the TX200 shoulder height). Malformed or physically impossible file → exit 2 naming the entry.
+        #[arg(long, value_name = "PATH")]
+        model_file: Option<PathBuf>,
     },
     /// Analyse the flexible model at a joint configuration (default: the job's reference configuration): TCP
     /// pose, 6×6 Cartesian stiffness and compliance, natural frequencies and damping ratios with the dominant
@@ -62,6 +76,13 @@ pub enum Command {
         /// Job file (TOML): robot placement and tool offset.
         #[arg(long)]
         job: PathBuf,
+        /// Flexible-model file (TOML, schema of the bundled robot-proc/models/tx200.toml) instead of the bundled
+        /// TX200: a different robot = a different file. Its MDH table, inertias, payload mass, stiffness,
+        /// damping and gravity are used; its base, payload.tcp_* and home_deg are replaced by the job's
+        /// robot.base_*, robot.tool_offset_mm and robot.reference_configuration_deg (frame 0 = job base with
+        /// the TX200 shoulder height). Malformed or physically impossible file → exit 2 naming the entry.
+        #[arg(long, value_name = "PATH")]
+        model_file: Option<PathBuf>,
         /// Joint configuration (deg), six comma-separated values.
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         q_deg: Option<Vec<f64>>,

@@ -2,6 +2,7 @@
 
 mod cli;
 
+use std::path::Path;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -9,7 +10,8 @@ use clap::Parser;
 use ipc_types::job::Job;
 use ipc_types::process::{abort_peers, init_tracing, interrupt_flag, print_error, read_text};
 use ipc_types::{exit_code, iox::IoxTransport, serve, Endpoint, Role, WaitConfig};
-use robot_proc::node::{model_from_job, run_standalone, NodeError, RobotLoop};
+use robot_proc::node::{model_from_job_with, run_standalone, NodeError, RobotLoop};
+use robot_proc::RobotError;
 
 use cli::{Cli, Command};
 
@@ -27,12 +29,29 @@ fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
     code
 }
 
+/// The robot model `name` for a job; `--model-file` only applies to the flexible model.
+fn build_model(
+    job: &Job,
+    name: &str,
+    model_file: Option<&Path>,
+) -> Result<Box<dyn robot_proc::RobotSimulator>, RobotError> {
+    if let (Some(p), "rigid") = (model_file, name) {
+        return Err(RobotError::InvalidParameter {
+            name: "--model-file".into(),
+            value: p.display().to_string(),
+            reason: "a model file applies to the flexible model only, not to --model rigid".into(),
+        });
+    }
+    model_from_job_with(job, name, model_file)
+}
+
 fn real_main(cli: Cli) -> i32 {
     match cli.command {
         Command::Run {
             job,
             prefix,
             model,
+            model_file,
             deadline_s,
             spin_us,
         } => {
@@ -58,7 +77,7 @@ fn real_main(cli: Cli) -> i32 {
             let name = model
                 .or(job.robot.model.clone())
                 .unwrap_or_else(|| robot_proc::node::DEFAULT_MODEL.into());
-            let robot = match model_from_job(&job, &name) {
+            let robot = match build_model(&job, &name, model_file.as_deref()) {
                 Ok(m) => m,
                 Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
             };
@@ -99,6 +118,7 @@ fn real_main(cli: Cli) -> i32 {
             forces,
             out,
             model,
+            model_file,
         } => {
             let (job, _) = match Job::load(&job) {
                 Ok(j) => j,
@@ -133,7 +153,7 @@ fn real_main(cli: Cli) -> i32 {
             let name = model
                 .or(job.robot.model.clone())
                 .unwrap_or_else(|| robot_proc::node::DEFAULT_MODEL.into());
-            let mut robot = match model_from_job(&job, &name) {
+            let mut robot = match build_model(&job, &name, model_file.as_deref()) {
                 Ok(m) => m,
                 Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
             };
@@ -155,10 +175,11 @@ fn real_main(cli: Cli) -> i32 {
         }
         Command::Analyse {
             job,
+            model_file,
             q_deg,
             force_n,
             json,
-        } => analyse(&job, q_deg, force_n, json),
+        } => analyse(&job, model_file.as_deref(), q_deg, force_n, json),
         Command::Cleanup { prefix } => match ipc_types::iox::cleanup_dead_nodes(&prefix) {
             Ok(n) => {
                 let files = ipc_types::iox::remove_domain_files_if_unused(&prefix);
@@ -174,7 +195,8 @@ fn real_main(cli: Cli) -> i32 {
 }
 
 fn analyse(
-    job: &std::path::Path,
+    job: &Path,
+    model_file: Option<&Path>,
     q_deg: Option<Vec<f64>>,
     force_n: Option<Vec<f64>>,
     json: bool,
@@ -204,7 +226,7 @@ fn analyse(
             return exit_code::BAD_INPUT;
         }
     };
-    let model = match robot_proc::node::flexible_model_from_job(&job) {
+    let model = match robot_proc::node::flexible_model_from_job_with(&job, model_file) {
         Ok(m) => m,
         Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
     };

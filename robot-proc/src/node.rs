@@ -2,6 +2,7 @@
 //! construction from the job file, and the per-run step loop of paper §2.1's strong explicit coupling:
 //! publish TcpState_n, wait for F_n and Setpoint_{n+1}, integrate t_n → t_{n+1}.
 
+use std::path::Path;
 use std::time::Instant;
 
 use ipc_types::job::Job;
@@ -95,13 +96,28 @@ pub fn reference_configuration(job: &Job) -> [f64; 6] {
     job.robot.reference_configuration_deg.map(f64::to_radians)
 }
 
-/// Build the robot model `name` ("rigid" or "flexible") for a job.
+/// Build the robot model `name` ("rigid" or "flexible") for a job, the flexible one from the bundled
+/// `models/tx200.toml`.
 pub fn model_from_job(job: &Job, name: &str) -> Result<Box<dyn RobotSimulator>, RobotError> {
+    model_from_job_with(job, name, None)
+}
+
+/// Build the robot model `name` ("rigid" or "flexible") for a job; the flexible model is read from
+/// `model_file` when given (bundled `models/tx200.toml` otherwise). The rigid model ignores `model_file`.
+///
+/// Placement always comes from the job: the model file's `base` and `payload.tcp_*` entries are replaced by
+/// the job's `robot.base_*` and `robot.tool_offset_mm`, and its `home_deg` by the job's reference
+/// configuration (see [`flexible_model_from_job_with`]).
+pub fn model_from_job_with(
+    job: &Job,
+    name: &str,
+    model_file: Option<&Path>,
+) -> Result<Box<dyn RobotSimulator>, RobotError> {
     let kin = kinematics_from_job(job);
     let q_ref = reference_configuration(job);
     match name {
         "rigid" => Ok(Box::new(RigidRobot::with_reference(kin, q_ref)?)),
-        "flexible" => flexible_from_job(kin, q_ref),
+        "flexible" => flexible_from_job(job, model_file),
         other => Err(RobotError::InvalidParameter {
             name: "robot model".into(),
             value: other.into(),
@@ -190,10 +206,13 @@ pub fn run_standalone(
 ) -> Result<Vec<TcpState>, NodeError> {
     let mut out = Vec::with_capacity(setpoints.len());
     let zero = Wrench::default();
+    // Row `step` of a file written by cutter-proc holds step `step`; other files are searched.
     let force_at = |step: u64| {
-        forces
-            .iter()
-            .find(|f| f.header.step == step)
+        usize::try_from(step)
+            .ok()
+            .and_then(|i| forces.get(i))
+            .filter(|f| f.header.step == step)
+            .or_else(|| forces.iter().find(|f| f.header.step == step))
             .map(wrench)
             .unwrap_or(zero)
     };
@@ -213,23 +232,54 @@ pub fn run_standalone(
 
 /// The flexible TX200 model (bundled `models/tx200.toml`) placed as the job says.
 pub fn flexible_model_from_job(job: &Job) -> Result<crate::flexible::FlexibleModel, RobotError> {
+    flexible_model_from_job_with(job, None)
+}
+
+/// The flexible model of `model_file` (bundled `models/tx200.toml` when `None`) placed as the job says:
+/// `world_from_base` and `flange_from_tcp` come from the job's kinematics (`robot.base_position_mm`,
+/// `robot.base_rpy_deg`, `robot.tool_offset_mm`) composed with the file's `base` (floor mount → MDH frame 0) and
+/// `home` is the job's reference configuration, replacing the file's `payload.tcp_*` and `home_deg`. Everything else (MDH table, inertias, payload mass,
+/// joint and beam stiffness/damping, gravity) is the file's.
+pub fn flexible_model_from_job_with(
+    job: &Job,
+    model_file: Option<&Path>,
+) -> Result<crate::flexible::FlexibleModel, RobotError> {
     let kin = kinematics_from_job(job);
-    let mut m = crate::flexible::FlexibleModel::tx200_default()?;
-    m.world_from_base = *kin.world_from_frame0();
+    let mut m = match model_file {
+        None => crate::flexible::FlexibleModel::tx200_default()?,
+        Some(p) => crate::flexible::FlexibleModel::from_file(p).map_err(|e| in_file(p, e))?,
+    };
+    // The file's `[base]` places MDH frame 0 relative to the floor mount (the TX200's 642 mm shoulder height);
+    // the job places the floor mount in the world.
+    m.world_from_base = kin.world_from_base() * m.world_from_base;
     m.flange_from_tcp = *kin.flange_from_tcp();
     m.home = nalgebra::Vector6::from(reference_configuration(job));
     Ok(m)
 }
 
-/// The flexible TX200 (bundled model file `models/tx200.toml`) placed as the job says.
+/// Name the model file in a validation error that does not carry it (parse and I/O errors already do).
+fn in_file(path: &Path, e: RobotError) -> RobotError {
+    match e {
+        RobotError::InvalidParameter {
+            name,
+            value,
+            reason,
+        } => RobotError::InvalidParameter {
+            name: format!("{}: {name}", path.display()),
+            value,
+            reason,
+        },
+        other => other,
+    }
+}
+
+/// The flexible robot (model of `model_file`, bundled TX200 when `None`) placed as the job says, behind the
+/// controller's static gravity calibration.
 fn flexible_from_job(
-    kin: Kinematics,
-    q_ref: [f64; 6],
+    job: &Job,
+    model_file: Option<&Path>,
 ) -> Result<Box<dyn RobotSimulator>, RobotError> {
-    let mut m = crate::flexible::FlexibleModel::tx200_default()?;
-    m.world_from_base = *kin.world_from_frame0();
-    m.flange_from_tcp = *kin.flange_from_tcp();
-    m.home = nalgebra::Vector6::from(q_ref);
+    let m = flexible_model_from_job_with(job, model_file)?;
     let robot =
         crate::flexible::FlexibleRobot::new(m, crate::flexible::IntegratorParams::default())?;
     Ok(Box::new(crate::gravity::GravityCalibrated::new(Box::new(
