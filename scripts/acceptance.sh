@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Acceptance of the paper's case (issues 6 and 7): runs the main job on defaults and checks summary.json
+# against the criteria of the issues. Long (about 1.5 min in release); not part of `cargo test`.
+# usage: scripts/acceptance.sh [OUT_DIR]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=${1:-$root/results/acceptance}
+"$root/scripts/cosim.sh" --out "$out" -- --quiet
+python3 - "$out" <<'PY'
+import csv, json, sys
+out = sys.argv[1]
+s = json.load(open(f"{out}/summary.json"))
+st, g = s["stages"], s["gains"]
+def steady(path):
+    # |mean error vector| over the middle third of the cut: the steady-state deflection
+    rows = list(csv.DictReader(open(path)))
+    cut = [i for i, r in enumerate(rows) if r["in_cut"] == "1"]
+    a, b = cut[0], cut[-1]
+    mid = rows[a + (b - a) // 3 : a + 2 * (b - a) // 3]
+    m = [sum(float(r[f"error_{k}"]) for r in mid) / len(mid) for k in "xyz"]
+    return sum(v * v for v in m) ** 0.5
+ss0, ss1 = steady(f"{out}/run_initial.csv"), steady(f"{out}/run_compensated.csv")
+checks = [
+    ("compensation removes >= 85 % of the steady-state error", ss1 <= 0.15 * ss0, f"{ss0*1e6:.1f} -> {ss1*1e6:.1f} um"),
+    ("compensated cord error (entry/exit peak) above 50 um", st["compensated"]["cord_error_um"] > 50,
+     f'{st["compensated"]["cord_error_um"]:.1f} um'),
+    ("feedrate stage lowers the cord error vs compensated", (g["cord_vs_compensated"] or 0) > 0, f'{g["cord_vs_compensated"]}'),
+    ("feedrate stage lowers the accumulated error vs compensated", (g["acc_vs_compensated"] or 0) > 0, f'{g["acc_vs_compensated"]}'),
+    ("feedrate stage raises the share below the threshold",
+     st["optimised"]["share_below_threshold"] > st["compensated"]["share_below_threshold"],
+     f'{st["compensated"]["share_below_threshold"]:.3f} -> {st["optimised"]["share_below_threshold"]:.3f}'),
+]
+ok = True
+for name, passed, detail in checks:
+    print(f"{'PASS' if passed else 'FAIL'}  {name}: {detail}")
+    ok &= passed
+print(f"{sum(c[1] for c in checks)} passed, {sum(not c[1] for c in checks)} failed")
+sys.exit(0 if ok else 1)
+PY
