@@ -28,12 +28,15 @@ struct Cli {
         allow_hyphen_values = true
     )]
     force_n: Vec<f64>,
+    /// Raise the force from zero with a half-cosine over this time (s); 0 = a step at t = 0.
+    #[arg(long, default_value_t = 0.0)]
+    ramp_s: f64,
     /// Deadline (s).
     #[arg(long, default_value_t = 5.0)]
     deadline_s: f64,
 }
 
-struct Constant([f64; 3]);
+struct Constant([f64; 3], f64);
 
 impl StepLoop for Constant {
     type Error = CosimError;
@@ -44,9 +47,15 @@ impl StepLoop for Constant {
     ) -> Result<u64, CosimError> {
         for n in 0..start.steps {
             let tcp = ep.recv_tcp(n)?;
+            let t = tcp.header.time;
+            let k = if self.1 > 0.0 && t < self.1 {
+                0.5 - 0.5 * (std::f64::consts::PI * t / self.1).cos()
+            } else {
+                1.0
+            };
             let f = MillingForce {
                 header: ep.header(n, tcp.header.time),
-                force: self.0,
+                force: self.0.map(|c| c * k),
                 in_cut: 1,
                 ..Default::default()
             };
@@ -85,7 +94,10 @@ fn main() -> ExitCode {
         ..Default::default()
     };
     let mut ep = Endpoint::new(t, wait).with_interrupt(flag);
-    let mut lp = Constant([cli.force_n[0], cli.force_n[1], cli.force_n[2]]);
+    let mut lp = Constant(
+        [cli.force_n[0], cli.force_n[1], cli.force_n[2]],
+        cli.ramp_s.max(0.0),
+    );
     match serve(&mut ep, &mut lp) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
