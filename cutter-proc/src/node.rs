@@ -94,24 +94,24 @@ fn dexel_from_job(
     )?))
 }
 
-/// Default height of the sliced band (m): the stock's extent above the tool tip along the tool axis at the
-/// path start (the axial depth of cut) plus 0.5 mm for deflection, within the flute length.
+/// Default height of the sliced band (m): the stock's largest extent above the tool tip along the tool axis
+/// over the path points (`Job::path_points`: the straight pass's ends, or a program's feed moves), i.e. the
+/// axial depth of cut at the deepest point of the path, plus 0.5 mm for deflection, within the flute length.
 pub fn default_sliced_height(job: &Job) -> f64 {
-    let (start, _) = job.path_endpoints();
     let axis = job.tool_axis();
     let (lo, hi) = (mm3(job.stock.min_mm), mm3(job.stock.max_mm));
     let mut ap: f64 = 0.0;
-    for i in 0..8 {
-        let c = [
-            if i & 1 == 0 { lo[0] } else { hi[0] },
-            if i & 2 == 0 { lo[1] } else { hi[1] },
-            if i & 4 == 0 { lo[2] } else { hi[2] },
-        ];
-        // Height above the tip = along −axis (the axis points from the spindle to the tip).
-        let h = -((c[0] - start[0]) * axis[0]
-            + (c[1] - start[1]) * axis[1]
-            + (c[2] - start[2]) * axis[2]);
-        ap = ap.max(h);
+    for p in job.path_points() {
+        for i in 0..8 {
+            let c = [
+                if i & 1 == 0 { lo[0] } else { hi[0] },
+                if i & 2 == 0 { lo[1] } else { hi[1] },
+                if i & 4 == 0 { lo[2] } else { hi[2] },
+            ];
+            // Height above the tip = along −axis (the axis points from the spindle to the tip).
+            let h = -((c[0] - p[0]) * axis[0] + (c[1] - p[1]) * axis[1] + (c[2] - p[2]) * axis[2]);
+            ap = ap.max(h);
+        }
     }
     let flute = job.tool.flute_length_mm * 1e-3;
     (ap + 0.5e-3).clamp(0.1e-3, flute)

@@ -5,6 +5,10 @@
 //! Units at this boundary are the shop-floor ones written in each key's name (mm, deg, rpm, MPa, N/mm, s);
 //! [`Job`] accessors convert to SI once. Unknown keys, missing fields, wrong types and out-of-range values are
 //! errors naming the file, the line and the key (exit code 2 in the binaries).
+//!
+//! The path is a straight pass (`path.start_mm`, `path.end_mm`) or a G-code program (`path.program`, relative to
+//! the job file's folder) that [`Job::parse`] reads and parses once (`trajectory::gcode`, ISO 6983 subset), so
+//! that every process sees the same path and a G-code error is bad input too, located in the program file.
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -193,14 +197,29 @@ pub struct RobotSection {
     pub reference_configuration_deg: [f64; 6],
 }
 
-/// Tool path (straight line at constant feed until the trajectory module extends it).
+/// Tool path: either a straight pass `start_mm` → `end_mm` at the job's feed v_f = f_z·z·N, or a G-code
+/// `program` (ISO 6983 subset, `trajectory::gcode`) placed in the world by `program_origin_mm` /
+/// `program_rpy_deg`, at the feeds of its F words. Exactly one of the two forms is given.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PathSection {
-    /// Start of the TCP path (mm, world).
-    pub start_mm: [f64; 3],
-    /// End of the TCP path (mm, world).
-    pub end_mm: [f64; 3],
+    /// Start of the straight TCP path (mm, world). Required without `program`, refused with it.
+    #[serde(default)]
+    pub start_mm: Option<[f64; 3]>,
+    /// End of the straight TCP path (mm, world). Required without `program`, refused with it.
+    #[serde(default)]
+    pub end_mm: Option<[f64; 3]>,
+    /// G-code program of the tool path, a file name relative to the job file's folder (or absolute). One
+    /// machining pass: rapids only before the first and after the last feed move. Default: none (straight).
+    #[serde(default)]
+    pub program: Option<String>,
+    /// Origin of the program frame in the world (mm). Only with `program`; default [0, 0, 0].
+    #[serde(default)]
+    pub program_origin_mm: Option<[f64; 3]>,
+    /// Orientation of the program frame in the world, roll-pitch-yaw (deg; R = Rz(yaw)·Ry(pitch)·Rx(roll), as
+    /// `robot.base_rpy_deg`). Only with `program`; default [0, 0, 0].
+    #[serde(default)]
+    pub program_rpy_deg: Option<[f64; 3]>,
     /// Direction of the tool axis (TCP +z, spindle → tip) in the world; normalised on read.
     pub tool_axis: [f64; 3],
     /// Largest length of an elementary Hermite section between two nodes (mm). Default 1.
@@ -212,6 +231,82 @@ pub struct PathSection {
     /// Path jerk limit of the profile (m/s³). Default 10.
     #[serde(default)]
     pub max_jerk_m_s3: Option<f64>,
+    /// The parsed `program` (program frame, SI), filled by [`Job::parse`]; not a key of the file.
+    #[serde(skip)]
+    pub parsed_program: Option<trajectory::Program>,
+}
+
+impl PathSection {
+    /// Rotation world ← program (row-major), R = Rz(yaw)·Ry(pitch)·Rx(roll) of `program_rpy_deg`.
+    pub fn program_rotation(&self) -> [[f64; 3]; 3] {
+        let [r, p, y] = self
+            .program_rpy_deg
+            .unwrap_or([0.0; 3])
+            .map(f64::to_radians);
+        let (sr, cr) = r.sin_cos();
+        let (sp, cp) = p.sin_cos();
+        let (sy, cy) = y.sin_cos();
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    }
+
+    /// Origin of the program frame in the world (m).
+    pub fn program_origin(&self) -> [f64; 3] {
+        mm3(self.program_origin_mm.unwrap_or([0.0; 3]))
+    }
+
+    /// A program-frame point (m) in the world (m).
+    pub fn world_from_program(&self, p: [f64; 3]) -> [f64; 3] {
+        let r = self.program_rotation();
+        let o = self.program_origin();
+        std::array::from_fn(|i| o[i] + r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2])
+    }
+
+    /// Read and parse `program` relative to the folder of `src.file` into [`PathSection::parsed_program`].
+    /// G-code errors are [`JobError::Parse`] naming the program file and its line; an unreadable file or a
+    /// program without a feed move is [`JobError::Invalid`] at `path.program`. No-op for a straight path.
+    pub fn load_program(&mut self, src: &JobSource) -> Result<(), JobError> {
+        let Some(name) = &self.program else {
+            return Ok(());
+        };
+        let dir = Path::new(&src.file).parent().unwrap_or(Path::new(""));
+        let file = dir.join(name);
+        let program = trajectory::parse_file(&file, &trajectory::ParseOptions::default()).map_err(
+            |e| match e {
+                trajectory::TrajectoryError::Parse {
+                    file,
+                    line,
+                    message,
+                } => JobError::Parse {
+                    file,
+                    line,
+                    message,
+                },
+                other => JobError::invalid(
+                    src,
+                    "path.program",
+                    format!("{name:?}"),
+                    format!("a readable G-code file ({other})"),
+                ),
+            },
+        )?;
+        if !program.blocks.iter().any(trajectory::MotionBlock::is_feed) {
+            return Err(JobError::invalid(
+                src,
+                "path.program",
+                format!("{name:?}"),
+                format!(
+                    "a program with a feed move G1/G2/G3 ({} has none)",
+                    file.display()
+                ),
+            ));
+        }
+        self.parsed_program = Some(program);
+        Ok(())
+    }
 }
 
 /// Path compensation settings (mirroring).
@@ -276,9 +371,9 @@ impl Job {
         Ok((job, src))
     }
 
-    /// Parse and validate job text.
+    /// Parse and validate job text; a `path.program` is read and parsed relative to the folder of `src.file`.
     pub fn parse(src: &JobSource) -> Result<Job, JobError> {
-        let job: Job = toml::from_str(&src.text).map_err(|e| {
+        let mut job: Job = toml::from_str(&src.text).map_err(|e| {
             let line = e.span().map(|s| src.line_at(s.start)).unwrap_or(1);
             JobError::Parse {
                 file: src.file.clone(),
@@ -287,6 +382,7 @@ impl Job {
             }
         })?;
         job.validate(src)?;
+        job.path.load_program(src)?;
         Ok(job)
     }
 
@@ -448,10 +544,19 @@ impl Job {
                 "robot.reference_configuration_deg",
                 &r.reference_configuration_deg[..],
             ),
-            ("path.start_mm", &self.path.start_mm[..]),
-            ("path.end_mm", &self.path.end_mm[..]),
             ("path.tool_axis", &self.path.tool_axis[..]),
-        ] {
+        ]
+        .into_iter()
+        .chain(
+            [
+                ("path.start_mm", &self.path.start_mm),
+                ("path.end_mm", &self.path.end_mm),
+                ("path.program_origin_mm", &self.path.program_origin_mm),
+                ("path.program_rpy_deg", &self.path.program_rpy_deg),
+            ]
+            .into_iter()
+            .filter_map(|(k, v)| v.as_ref().map(|v| (k, &v[..]))),
+        ) {
             if v.iter().any(|x| !x.is_finite()) {
                 return Err(JobError::invalid(
                     src,
@@ -518,21 +623,77 @@ impl Job {
                 }
             }
         }
-        let len = norm3(sub3(self.path.end_mm, self.path.start_mm));
-        if len < 1e-3 {
-            return Err(JobError::invalid(
-                src,
-                "path.end_mm",
-                format!("{:?}", self.path.end_mm),
-                "an end point distinct from path.start_mm",
-            ));
-        }
+        self.validate_path_form(src)?;
         if norm3(self.path.tool_axis) < 1e-9 {
             return Err(JobError::invalid(
                 src,
                 "path.tool_axis",
                 format!("{:?}", self.path.tool_axis),
                 "a non-zero direction",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The path is either a program or a straight pass, never both.
+    fn validate_path_form(&self, src: &JobSource) -> Result<(), JobError> {
+        let p = &self.path;
+        if let Some(name) = &p.program {
+            for (key, given) in [
+                ("path.start_mm", p.start_mm.is_some()),
+                ("path.end_mm", p.end_mm.is_some()),
+            ] {
+                if given {
+                    return Err(JobError::invalid(
+                        src,
+                        key,
+                        "(given)",
+                        "absent when path.program is given (the program holds the path)",
+                    ));
+                }
+            }
+            if name.trim().is_empty() {
+                return Err(JobError::invalid(
+                    src,
+                    "path.program",
+                    format!("{name:?}"),
+                    "a G-code file name",
+                ));
+            }
+            return Ok(());
+        }
+        for (key, given) in [
+            ("path.program_origin_mm", p.program_origin_mm.is_some()),
+            ("path.program_rpy_deg", p.program_rpy_deg.is_some()),
+        ] {
+            if given {
+                return Err(JobError::invalid(
+                    src,
+                    key,
+                    "(given)",
+                    "only with path.program",
+                ));
+            }
+        }
+        let (Some(start), Some(end)) = (p.start_mm, p.end_mm) else {
+            let key = if p.start_mm.is_none() {
+                "path.start_mm"
+            } else {
+                "path.end_mm"
+            };
+            return Err(JobError::invalid(
+                src,
+                key,
+                "(missing)",
+                "a point [x, y, z] in mm (with path.start_mm and path.end_mm), or path.program",
+            ));
+        };
+        if norm3(sub3(end, start)) < 1e-3 {
+            return Err(JobError::invalid(
+                src,
+                "path.end_mm",
+                format!("{end:?}"),
+                "an end point distinct from path.start_mm",
             ));
         }
         Ok(())
@@ -562,9 +723,58 @@ impl Job {
             / 60.0
     }
 
-    /// Path start and end (m).
+    /// Path start and end (m, world): the straight pass's ends, or the start of the program's first feed move
+    /// and the end of its last one (leading and trailing rapids are not machined). For a job that did not go
+    /// through [`Job::parse`] (program not read) or misses a point: NaN.
     pub fn path_endpoints(&self) -> ([f64; 3], [f64; 3]) {
-        (mm3(self.path.start_mm), mm3(self.path.end_mm))
+        let p = &self.path;
+        if let Some(prog) = &p.parsed_program {
+            let mut feeds = prog.feed_blocks();
+            if let (Some(first), Some(last)) = (feeds.next(), prog.feed_blocks().last()) {
+                return (
+                    p.world_from_program(first.start.into()),
+                    p.world_from_program(last.end.into()),
+                );
+            }
+        }
+        let nan = [f64::NAN; 3];
+        match p.program {
+            Some(_) => (nan, nan),
+            None => (
+                p.start_mm.map(mm3).unwrap_or(nan),
+                p.end_mm.map(mm3).unwrap_or(nan),
+            ),
+        }
+    }
+
+    /// Points of the machining path (m, world) in order, dense enough to bound its extent in any direction:
+    /// the two ends of a straight pass; for a program, the ends of every feed block and points at most 1° apart
+    /// on arcs (the extent between them is then exact to r·(1 − cos 0.5°) ≈ 4e-5·r). Empty for a job whose
+    /// program was not read.
+    pub fn path_points(&self) -> Vec<[f64; 3]> {
+        let p = &self.path;
+        let Some(prog) = &p.parsed_program else {
+            let (a, b) = self.path_endpoints();
+            return if p.program.is_some() {
+                Vec::new()
+            } else {
+                vec![a, b]
+            };
+        };
+        let mut out = Vec::new();
+        for (k, b) in prog.feed_blocks().enumerate() {
+            let n = match b.kind {
+                trajectory::MotionKind::Arc { sweep, .. } => {
+                    (sweep.abs().to_degrees().ceil() as usize).max(1)
+                }
+                _ => 1,
+            };
+            let first = usize::from(k > 0);
+            for i in first..=n {
+                out.push(p.world_from_program(b.point_at(i as f64 / n as f64).into()));
+            }
+        }
+        out
     }
 
     /// Unit tool axis (TCP +z) in the world.
@@ -574,7 +784,8 @@ impl Job {
         [a[0] / n, a[1] / n, a[2] / n]
     }
 
-    /// Number of steps of a run at constant feed over the straight path (both ends included).
+    /// Number of steps of a run at constant feed v_f over the straight path (both ends included); for a program
+    /// job only an estimate (the chord between its ends at v_f; its F words set the real duration).
     pub fn straight_steps(&self) -> u64 {
         let (a, b) = self.path_endpoints();
         let duration = norm3(sub3(b, a)) / self.feed_rate();
@@ -684,6 +895,116 @@ tool_axis = [0.0, 0.0, -1.0]
         let e = Job::parse(&src(&text)).unwrap_err().to_string();
         assert!(e.contains("axial_slices"), "{e}");
         assert!(e.starts_with("job.toml:"), "{e}");
+    }
+
+    /// SAMPLE with `[path]` replaced by `path`, written with the given programs into a fresh folder.
+    fn program_job(name: &str, path: &str, programs: &[(&str, &str)]) -> JobSource {
+        let dir = std::env::temp_dir().join(format!("ipc-job-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for (f, t) in programs {
+            std::fs::write(dir.join(f), t).unwrap();
+        }
+        let head = &SAMPLE[..SAMPLE.find("[path]").unwrap()];
+        JobSource {
+            file: dir.join("job.toml").display().to_string(),
+            text: format!("{head}[path]\n{path}"),
+        }
+    }
+
+    fn line(text: &str, prefix: &str) -> usize {
+        text.lines().position(|l| l.starts_with(prefix)).unwrap() + 1
+    }
+
+    #[test]
+    fn program_endpoints_in_the_world() {
+        // Program frame at (1000, 0, 300) mm, yawed by 90°: program +x = world +y, program +y = world −x.
+        // Rapid approach (dropped), a line, a half circle G3 of radius 5 mm about (10, 5) in program coordinates.
+        let nc = "G21 G90\nG0 X0 Y0 Z0\nG1 X10. F600\nG3 X10. Y10. I0 J5.\nG0 Z20.\n";
+        let src = program_job(
+            "yaw",
+            "program = \"p.nc\"\nprogram_origin_mm = [1000.0, 0.0, 300.0]\n\
+             program_rpy_deg = [0.0, 0.0, 90.0]\ntool_axis = [0.0, 0.0, -1.0]\n",
+            &[("p.nc", nc)],
+        );
+        let job = Job::parse(&src).expect("valid program job");
+        let (a, b) = job.path_endpoints();
+        // Hand values: (0, 0, 0) → (1.000, 0, 0.300); (10, 10, 0) mm → (1.000 − 0.010, 0.010, 0.300).
+        for (got, hand) in [(a, [1.0, 0.0, 0.3]), (b, [0.99, 0.01, 0.3])] {
+            for i in 0..3 {
+                assert!((got[i] - hand[i]).abs() < 1e-12, "{got:?} vs {hand:?}");
+            }
+        }
+        let pts = job.path_points();
+        // 2 line ends + 180 one-degree arc steps.
+        assert_eq!(pts.len(), 2 + 180);
+        // The arc's apex, program (15, 5) mm, is the world point of largest y: 0.015 m.
+        let ymax = pts.iter().map(|p| p[1]).fold(f64::MIN, f64::max);
+        assert!((ymax - 0.015).abs() < 1e-12, "{ymax}");
+        // pts[1..] lie on the arc: 5 mm from the image of its centre, program (10, 5) → world (0.995, 0.010).
+        for p in &pts[1..] {
+            let r = ((p[0] - 0.995).powi(2) + (p[1] - 0.010).powi(2)).sqrt();
+            assert!(
+                (r - 0.005).abs() < 1e-12 && (p[2] - 0.3).abs() < 1e-12,
+                "{p:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn program_and_start_point_are_exclusive() {
+        let path =
+            "program = \"p.nc\"\nend_mm = [1460.0, 5.0, 328.0]\ntool_axis = [0.0, 0.0, -1.0]\n";
+        let src = program_job("both", path, &[("p.nc", "G1 X1 F100\n")]);
+        let e = Job::parse(&src).unwrap_err().to_string();
+        let l = line(&src.text, "end_mm");
+        assert!(e.contains(&format!("job.toml:{l}: path.end_mm")), "{e}");
+        assert!(e.contains("absent when path.program is given"), "{e}");
+    }
+
+    #[test]
+    fn straight_path_needs_its_points() {
+        let text = SAMPLE.replace("start_mm = [1340.0, 5.0, 328.0]\n", "");
+        let e = Job::parse(&src(&text)).unwrap_err().to_string();
+        let l = line(&text, "[path]");
+        assert!(e.contains(&format!("job.toml:{l}: path.start_mm")), "{e}");
+        assert!(e.contains("path.program"), "{e}");
+        let text = SAMPLE.replace("tool_axis", "program_rpy_deg = [0.0, 0.0, 1.0]\ntool_axis");
+        let e = Job::parse(&src(&text)).unwrap_err().to_string();
+        let l = line(&text, "program_rpy_deg");
+        assert!(
+            e.contains(&format!("job.toml:{l}: path.program_rpy_deg")),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn program_errors_name_file_and_line() {
+        let path = "program = \"p.nc\"\ntool_axis = [0.0, 0.0, -1.0]\n";
+        let src = program_job("bad", path, &[("p.nc", "G21\n(ok)\nG1 X1 F100 A3\n")]);
+        match Job::parse(&src).unwrap_err() {
+            JobError::Parse {
+                file,
+                line,
+                message,
+            } => {
+                assert!(
+                    file.ends_with("p.nc") && line == 3 && message.contains("A3"),
+                    "{file}:{line}: {message}"
+                );
+            }
+            e => panic!("expected a G-code parse error, got {e}"),
+        }
+        let src = program_job("none", path, &[("p.nc", "G21\nG0 X1\n")]);
+        let e = Job::parse(&src).unwrap_err().to_string();
+        assert!(e.contains("path.program") && e.contains("feed move"), "{e}");
+        let src = program_job("absent", path, &[]);
+        let e = Job::parse(&src).unwrap_err().to_string();
+        let l = line(&src.text, "program");
+        assert!(
+            e.contains(&format!(":{l}: path.program")) && e.contains("p.nc"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -105,8 +105,10 @@ fn real_main(cli: Cli) -> i32 {
                 );
                 return exit_code::BAD_INPUT;
             }
-            let mut fp = optimiser_proc::stages::FeedrateParams::default();
-            fp.bounds = [feed_bounds[0], feed_bounds[1]];
+            let mut fp = optimiser_proc::stages::FeedrateParams {
+                bounds: [feed_bounds[0], feed_bounds[1]],
+                ..Default::default()
+            };
             fp.nelder_mead.max_evaluations = max_evaluations;
             let windows: Vec<f64> = windows_ms.iter().map(|w| w * 1e-3).collect();
             if let Err(e) = ipc_types::names::validate_prefix(&prefix) {

@@ -32,7 +32,9 @@ pub fn check_reachable(
         match kin.ik_nearest(&pose, &q) {
             Ok(sol) => q = sol,
             Err(e) => {
-                let key = if i == 0 {
+                let key = if job.path.program.is_some() {
+                    "path.program"
+                } else if i == 0 {
                     "path.start_mm"
                 } else {
                     "path.end_mm"

@@ -43,8 +43,7 @@ impl WorkflowError {
 
 /// Plan and validate a job before connecting to anything.
 pub fn prepare(job: &Job, src: &JobSource) -> Result<Plan, JobError> {
-    let traj = job_trajectory(job)
-        .map_err(|e| JobError::invalid(src, "path", "(trajectory)", e.to_string()))?;
+    let traj = job_trajectory(job).map_err(|e| crate::plan::trajectory_job_error(job, src, e))?;
     let plan = plan_from(&traj, job.dt())
         .map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
     check_reachable(job, src, &plan, 50)?;
