@@ -86,3 +86,94 @@ fn mirroring_converges_monotonically_on_the_steady_state_error() {
         "≥ 85 % of the steady-state error removed: {e:?}"
     );
 }
+
+/// A cutter engine that works for the first run and fails in the second (test double).
+struct FailsOnSecondRun {
+    inner: Box<dyn cutter_proc::CutterEngine>,
+    runs: u32,
+}
+
+impl cutter_proc::CutterEngine for FailsOnSecondRun {
+    fn name(&self) -> &'static str {
+        "fails-on-second-run"
+    }
+    fn reset(&mut self, dt: f64) {
+        self.runs += 1;
+        self.inner.reset(dt);
+    }
+    fn step(
+        &mut self,
+        s: &cutter_proc::ToolState,
+    ) -> Result<cutter_proc::CutResult, cutter_proc::CutterError> {
+        if self.runs >= 2 && s.time > 0.05 {
+            return Err(cutter_proc::CutterError::InvalidInput {
+                time: s.time,
+                reason: "injected failure".into(),
+            });
+        }
+        self.inner.step(s)
+    }
+}
+
+#[test]
+fn outputs_of_earlier_stages_survive_a_later_failure() {
+    use ipc_types::{inproc, serve, Endpoint, WaitConfig};
+    use optimiser_proc::stages::{prepare_trajectory, Workflow, WorkflowParams};
+    let out = scratch("survive");
+    let jp = job("tests/jobs/short.toml");
+    let (j, src) = ipc_types::job::Job::load(&jp).unwrap();
+    let (traj, _) = prepare_trajectory(&j, &src).unwrap();
+    let robot = robot_proc::node::model_from_job(&j, "rigid").unwrap();
+    let engine = cutter_proc::node::engine_from_job(&j, "analytic").unwrap();
+    let engine: Box<dyn cutter_proc::CutterEngine> = Box::new(FailsOnSecondRun {
+        inner: engine,
+        runs: 0,
+    });
+    let [o, r, c] = inproc::inproc_set();
+    let wait = WaitConfig::default();
+    let rt = std::thread::spawn(move || {
+        serve(
+            &mut Endpoint::new(r, wait),
+            &mut robot_proc::node::RobotLoop::new(robot),
+        )
+        .is_ok()
+    });
+    let ct = std::thread::spawn(move || {
+        serve(
+            &mut Endpoint::new(c, wait),
+            &mut cutter_proc::node::CutterLoop { engine },
+        )
+    });
+    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, wait)).unwrap();
+    let err = {
+        let mut wf = Workflow::new(
+            &mut cosim,
+            "short.toml",
+            &j,
+            &out,
+            WorkflowParams::from_job(&j),
+        );
+        let initial = wf.initial(&traj).unwrap();
+        wf.compensated(&initial).unwrap_err()
+    };
+    // The cutter thread failed; tell the robot thread to stop (as the binaries do through Abort).
+    let cutter_err = ct.join().unwrap().unwrap_err();
+    assert!(
+        cutter_err.to_string().contains("injected failure"),
+        "{cutter_err}"
+    );
+    cosim.endpoint().send_abort(1, "optimiser: test over");
+    drop(cosim);
+    let _ = rt.join();
+    assert!(
+        err.to_string().contains("cutter"),
+        "the failure names the cutter: {err}"
+    );
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"initial\"") && !summary.contains("\"compensated\": {"),
+        "{summary}"
+    );
+    let csv = std::fs::read_to_string(out.join("run_initial.csv")).unwrap();
+    assert!(csv.lines().count() > 1000);
+}
