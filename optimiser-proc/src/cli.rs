@@ -56,6 +56,9 @@ pub enum Command {
         /// Objective evaluations allowed to Nelder–Mead.
         #[arg(long, default_value_t = 16)]
         max_evaluations: usize,
+        /// Weight of the cycle time in the feedrate objective, f = e_acc·(1 + w·(T/T_comp − 1)); 0 = the paper's.
+        #[arg(long, default_value_t = 0.0)]
+        cycle_time_weight: f64,
     },
     /// Validate a job (schema, ranges, reachability) without running anything.
     Check {

@@ -81,7 +81,12 @@ fn real_main(cli: Cli) -> i32 {
             windows_ms,
             feed_bounds,
             max_evaluations,
+            cycle_time_weight,
         } => {
+            if !(cycle_time_weight.is_finite() && (0.0..=100.0).contains(&cycle_time_weight)) {
+                eprintln!("optimiser-proc: error: --cycle-time-weight {cycle_time_weight}: allowed 0..=100");
+                return exit_code::BAD_INPUT;
+            }
             if windows_ms.is_empty()
                 || windows_ms
                     .iter()
@@ -107,6 +112,7 @@ fn real_main(cli: Cli) -> i32 {
             }
             let mut fp = optimiser_proc::stages::FeedrateParams {
                 bounds: [feed_bounds[0], feed_bounds[1]],
+                cycle_time_weight,
                 ..Default::default()
             };
             fp.nelder_mead.max_evaluations = max_evaluations;

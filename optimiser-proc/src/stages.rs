@@ -448,6 +448,9 @@ pub struct FeedrateParams {
     pub recompensation_iterations: usize,
     /// Nelder–Mead settings (evaluation budget default 16).
     pub nelder_mead: crate::feedrate::NelderMeadParams,
+    /// Weight w of the cycle time in the objective (–), default 0 as in the paper:
+    /// f = e_acc · (1 + w · (T / T_compensated − 1)), T the cycle time of the evaluated trajectory.
+    pub cycle_time_weight: f64,
 }
 
 impl Default for FeedrateParams {
@@ -462,6 +465,7 @@ impl Default for FeedrateParams {
             bounds: [0.5, 1.5],
             recompensation_iterations: 2,
             nelder_mead,
+            cycle_time_weight: 0.0,
         }
     }
 }
@@ -529,7 +533,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let hi = vec![fp.bounds[1] * v; n];
         let x0 = vec![v; n];
         let penalty = compensated.metrics.accumulated_error_mm2 * 1e3 + 1.0;
-        let mut best: Option<Simulated> = None;
+        let mut best: Option<(f64, Simulated)> = None;
         let result = crate::feedrate::minimise(
             |levels: &[f64]| -> Result<(f64, f64), StageError> {
                 let mut traj = compensated.trajectory.clone();
@@ -550,13 +554,11 @@ impl<'a, T: Transport> Workflow<'a, T> {
                     fp.recompensation_iterations,
                     Some(&secs),
                 )?;
-                let f = sim.metrics.accumulated_error_mm2;
+                let t_ratio = sim.metrics.cycle_time_s / compensated.metrics.cycle_time_s.max(1e-12);
+                let f = sim.metrics.accumulated_error_mm2 * (1.0 + fp.cycle_time_weight * (t_ratio - 1.0));
                 let cord = sim.metrics.cord_error_um;
-                if best
-                    .as_ref()
-                    .is_none_or(|b| f < b.metrics.accumulated_error_mm2)
-                {
-                    best = Some(sim);
+                if best.as_ref().is_none_or(|(bf, _)| f < *bf) {
+                    best = Some((f, sim));
                 }
                 Ok((f, cord))
             },
@@ -583,7 +585,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             .collect();
         report.stop = format!("{:?} after {} evaluations", res.stop, res.evaluations);
         self.summary.feedrate = serde_json::to_value(&report).ok();
-        let sim = best.unwrap_or_else(|| compensated.clone());
+        let sim = best.map(|(_, s)| s).unwrap_or_else(|| compensated.clone());
         self.finish_stage("optimised", &sim)?;
         Ok(sim)
     }

@@ -193,6 +193,25 @@ pub fn run_inproc_stages(
     cutter_engine: &str,
     max_iterations: usize,
 ) -> Result<optimiser_proc::stages::Summary> {
+    run_inproc_all(
+        job_path,
+        out,
+        robot_model,
+        cutter_engine,
+        max_iterations,
+        None,
+    )
+}
+
+/// [`run_inproc_stages`] followed by the feedrate stage when `feedrate` is given.
+pub fn run_inproc_all(
+    job_path: &Path,
+    out: &Path,
+    robot_model: &str,
+    cutter_engine: &str,
+    max_iterations: usize,
+    feedrate: Option<optimiser_proc::stages::FeedrateParams>,
+) -> Result<optimiser_proc::stages::Summary> {
     use optimiser_proc::stages::{prepare_trajectory, Workflow, WorkflowParams};
     let (job, src) = Job::load(job_path)?;
     let (traj, _) = prepare_trajectory(&job, &src)?;
@@ -222,7 +241,10 @@ pub fn run_inproc_stages(
             params,
         );
         let initial = wf.initial(&traj)?;
-        wf.compensated(&initial)?;
+        let comp = wf.compensated(&initial)?;
+        if let Some(fp) = feedrate {
+            wf.optimised(&comp, &fp)?;
+        }
         wf.summary.clone()
     };
     cosim.shutdown()?;
