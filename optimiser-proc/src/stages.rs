@@ -554,8 +554,10 @@ impl<'a, T: Transport> Workflow<'a, T> {
                     fp.recompensation_iterations,
                     Some(&secs),
                 )?;
-                let t_ratio = sim.metrics.cycle_time_s / compensated.metrics.cycle_time_s.max(1e-12);
-                let f = sim.metrics.accumulated_error_mm2 * (1.0 + fp.cycle_time_weight * (t_ratio - 1.0));
+                let t_ratio =
+                    sim.metrics.cycle_time_s / compensated.metrics.cycle_time_s.max(1e-12);
+                let f = sim.metrics.accumulated_error_mm2
+                    * (1.0 + fp.cycle_time_weight * (t_ratio - 1.0));
                 let cord = sim.metrics.cord_error_um;
                 if best.as_ref().is_none_or(|(bf, _)| f < *bf) {
                     best = Some((f, sim));
