@@ -70,9 +70,28 @@ struct Ports {
     sub_abort: Subscriber<S, Abort, ()>,
 }
 
+impl Ports {
+    /// Whether any subscriber holds a sample not yet received.
+    fn has_pending(&self) -> bool {
+        fn p<T: ZeroCopySend + std::fmt::Debug + Copy + 'static>(
+            s: &Option<Subscriber<S, T, ()>>,
+        ) -> bool {
+            s.as_ref().is_some_and(|s| s.has_samples().unwrap_or(true))
+        }
+        self.sub_abort.has_samples().unwrap_or(true)
+            || p(&self.sub_setpoint)
+            || p(&self.sub_tcp)
+            || p(&self.sub_force)
+            || p(&self.sub_control)
+            || p(&self.sub_status)
+    }
+}
+
 struct Inner {
     ports: Ports,
     listener: Listener<S>,
+    /// Shared "blocked" flags of the roles (see `sleep_flags`).
+    sleep: super::sleep_flags::SleepFlags,
     /// Notifier of each peer's wake event (index = role index), for the roles this role sends to.
     wake: [Option<Notifier<S>>; 3],
     // Declared last: ports and listener must drop before the node.
@@ -84,10 +103,16 @@ pub struct IoxTransport {
     role: Role,
     prefix: String,
     inner: Option<Inner>,
+    /// Blocking waits, wake-ups sent, wake-ups skipped (peer awake): logged at debug level on drop.
+    counters: [u64; 3],
+    /// Skip the wake-up of a peer that is not blocked (default; `VM_ALWAYS_WAKE=1` disables it, for benchmarks).
+    skip_awake: bool,
 }
 
 impl Drop for IoxTransport {
     fn drop(&mut self) {
+        let [blocked, sent, skipped] = self.counters;
+        tracing::debug!(role = %self.role, blocked, sent, skipped, "iceoryx2 transport counters");
         // Ports, listener and node first (iceoryx2 removes what this node was last to use) ...
         drop(self.inner.take());
         // ... then the per-domain management segment, which iceoryx2 keeps by design, once no node of this
@@ -123,7 +148,7 @@ pub fn remove_domain_files_if_unused(prefix: &str) -> Vec<String> {
         for e in rd.flatten() {
             let name = e.file_name().to_string_lossy().to_string();
             if name.starts_with(&fp)
-                && name.ends_with(".global_mgmt")
+                && (name.ends_with(".global_mgmt") || name.ends_with("sleep_flags"))
                 && std::fs::remove_file(e.path()).is_ok()
             {
                 removed.push(name);
@@ -216,9 +241,13 @@ impl IoxTransport {
         Ok(Self {
             role,
             prefix: prefix.to_string(),
+            counters: [0; 3],
+            skip_awake: std::env::var("VM_ALWAYS_WAKE").map_or(true, |v| v != "1"),
             inner: Some(Inner {
                 ports,
                 listener,
+                sleep: super::sleep_flags::SleepFlags::open(prefix)
+                    .map_err(|e| setup_err("sleep flags in /dev/shm", e))?,
                 wake,
                 node,
             }),
@@ -361,6 +390,12 @@ impl Transport for IoxTransport {
     }
 
     fn wake(&mut self, peer: Role) -> Result<(), TransportError> {
+        if self.skip_awake && !self.inner().sleep.may_sleep(peer) {
+            // The peer is spinning or working: it will find the message without a system call.
+            self.counters[2] += 1;
+            return Ok(());
+        }
+        self.counters[1] += 1;
         match &self.inner().wake[peer.index()] {
             Some(n) => n.notify().map(|_| ()).map_err(|e| TransportError::Send {
                 channel: "wake event",
@@ -400,7 +435,17 @@ impl Transport for IoxTransport {
     }
 
     fn wait(&mut self, timeout: Duration) -> Result<(), TransportError> {
-        match self.inner().listener.timed_wait(|_| {}, timeout) {
+        let me = self.role;
+        self.counters[0] += 1;
+        let inner = self.inner();
+        inner.sleep.set_sleeping(me);
+        if inner.ports.has_pending() {
+            inner.sleep.set_awake(me);
+            return Ok(());
+        }
+        let r = inner.listener.timed_wait(|_| {}, timeout);
+        inner.sleep.set_awake(me);
+        match r {
             Ok(_) => Ok(()),
             // A signal woke us up: the endpoint checks its interrupt flag next.
             Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),

@@ -9,6 +9,7 @@
 
 pub mod inproc;
 pub mod iox;
+pub mod sleep_flags;
 
 use std::time::Duration;
 
