@@ -6,6 +6,15 @@
 //!    error (Eq. 7) stops improving;
 //! 3. `optimised` — feedrate optimisation in troubled areas (see `Workflow::optimised`).
 //!
+//! Re-simulation from checkpoints (designed for, not yet used): every objective evaluation of the feedrate stage
+//! changes the trajectory only inside the troubled sections and after them, so a run could start from the state
+//! just before the first section instead of from the beginning. The pieces are in place: runs are independent
+//! `RunStart` commands with a `reset` flag (0 = continue from the current state), setpoints carry absolute step
+//! indices and times, and both models keep their whole state in a `Data`-style struct (robot: joint and flexible
+//! DOF state of the generalised-α integrator; cutter: the tri-dexel grids). What remains is a `Snapshot{step}` /
+//! `Restore{id}` pair of control messages that make robot-proc and cutter-proc copy and restore that state, and
+//! `Workflow::simulate` starting the setpoint stream at the checkpoint's step.
+//!
 //! After every stage the results folder is brought up to date — one CSV per stage run, `summary.json` with
 //! `stages.<name>` metrics and the Table 2 gains, figures — so a later failure keeps what earlier stages wrote.
 
