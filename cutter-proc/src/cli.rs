@@ -21,21 +21,11 @@ pub struct Cli {
 pub enum Command {
     /// Join a co-simulation as its cutter (iceoryx2 services `<prefix>/...`).
     Run {
-        /// Job file (TOML) shared by the process set.
-        #[arg(long)]
-        job: PathBuf,
-        /// Service prefix of the process set.
-        #[arg(long)]
-        prefix: String,
+        #[command(flatten)]
+        peer: ipc_types::process::PeerArgs,
         /// Cutting engine: dexel or analytic (default: the job's cutting.engine, else dexel).
         #[arg(long)]
         engine: Option<String>,
-        /// Deadline for a peer's message during a run (s).
-        #[arg(long, default_value_t = 5.0)]
-        deadline_s: f64,
-        /// Busy-poll time before blocking on the wake event (µs).
-        #[arg(long, default_value_t = 20)]
-        spin_us: u64,
         /// Write the machined workpiece of the last run as STL at shutdown (dexel engine).
         #[arg(long)]
         stl: Option<PathBuf>,

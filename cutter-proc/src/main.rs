@@ -3,13 +3,12 @@
 mod cli;
 
 use std::process::ExitCode;
-use std::time::Duration;
 
 use clap::Parser;
-use cutter_proc::node::{engine_from_job, run_standalone, CutterLoop, NodeError};
+use cutter_proc::node::{engine_from_job, run_standalone, CutterLoop};
 use ipc_types::job::Job;
-use ipc_types::process::{abort_peers, init_tracing, interrupt_flag, print_error, read_text};
-use ipc_types::{exit_code, iox::IoxTransport, serve, Endpoint, Role, WaitConfig};
+use ipc_types::process::{cleanup, init_tracing, read_text, serve_peer};
+use ipc_types::{exit_code, Role};
 
 use cli::{Cli, Command};
 
@@ -20,11 +19,7 @@ fn main() -> ExitCode {
 }
 
 fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
-    print_error("cutter-proc", err);
-    if let Some(p) = prefix {
-        abort_peers(p, Role::Cutter, code, &format!("cutter: {err}"));
-    }
-    code
+    ipc_types::process::fail(Role::Cutter, prefix, code, err)
 }
 
 fn default_engine(job: &Job, cli: Option<String>) -> String {
@@ -34,70 +29,31 @@ fn default_engine(job: &Job, cli: Option<String>) -> String {
 
 fn real_main(cli: Cli) -> i32 {
     match cli.command {
-        Command::Run {
-            job,
-            prefix,
-            engine,
-            deadline_s,
-            spin_us,
-            stl,
-        } => {
-            if let Err(e) = ipc_types::names::validate_prefix(&prefix) {
-                eprintln!("cutter-proc: error: {e}");
-                return exit_code::BAD_INPUT;
-            }
-            if !(deadline_s.is_finite() && deadline_s > 0.0 && deadline_s <= 3600.0) {
-                eprintln!("cutter-proc: error: --deadline-s {deadline_s} outside (0, 3600] s");
-                return exit_code::BAD_INPUT;
-            }
-            let flag = match interrupt_flag() {
+        Command::Run { peer, engine, stl } => {
+            let flag = match peer.check(Role::Cutter) {
                 Ok(f) => f,
-                Err(e) => {
-                    eprintln!("cutter-proc: error: {e}");
-                    return exit_code::RUN_FAILED;
-                }
+                Err(code) => return code,
             };
-            let (job, _src) = match Job::load(&job) {
+            let (job, _src) = match Job::load(&peer.job) {
                 Ok(j) => j,
-                Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
+                Err(e) => return fail(Some(&peer.prefix), exit_code::BAD_INPUT, &e),
             };
             let name = default_engine(&job, engine);
             let engine = match engine_from_job(&job, &name) {
                 Ok(m) => m,
-                Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
+                Err(e) => return fail(Some(&peer.prefix), exit_code::BAD_INPUT, &e),
             };
-            let transport = match IoxTransport::new(&prefix, Role::Cutter) {
-                Ok(t) => t,
-                Err(e) => return fail(None, exit_code::RUN_FAILED, &e),
-            };
-            let wait = WaitConfig {
-                deadline: Duration::from_secs_f64(deadline_s),
-                spin: Duration::from_micros(spin_us),
-                ..Default::default()
-            };
-            let mut ep = Endpoint::new(transport, wait).with_interrupt(flag);
-            let mut lp = CutterLoop { engine };
-            tracing::info!(engine = name, prefix, "cutter-proc ready");
-            match serve(&mut ep, &mut lp) {
-                Ok(()) => match stl.map(|p| lp.engine.export_stl(p.as_path())) {
+            tracing::info!(engine = name, "cutting engine built");
+            serve_peer(
+                Role::Cutter,
+                &peer,
+                flag,
+                &mut CutterLoop { engine },
+                |lp| match stl.map(|p| lp.engine.export_stl(p.as_path())) {
                     Some(Err(e)) => fail(None, exit_code::RUN_FAILED, &e),
                     _ => exit_code::OK,
                 },
-                Err(e) => {
-                    let code = match &e {
-                        NodeError::Cosim(c) => c.exit_code(),
-                        NodeError::Engine { .. } => exit_code::RUN_FAILED,
-                    };
-                    print_error("cutter-proc", &e);
-                    if !matches!(
-                        e,
-                        NodeError::Cosim(ipc_types::CosimError::PeerAborted { .. })
-                    ) {
-                        ep.send_abort(code, &format!("cutter: {e}"));
-                    }
-                    code
-                }
-            }
+            )
         }
         Command::Standalone {
             job,
@@ -147,16 +103,6 @@ fn real_main(cli: Cli) -> i32 {
             }
             exit_code::OK
         }
-        Command::Cleanup { prefix } => match ipc_types::iox::cleanup_dead_nodes(&prefix) {
-            Ok(n) => {
-                let files = ipc_types::iox::remove_domain_files_if_unused(&prefix);
-                println!(
-                    "cleaned {n} dead node(s), removed {} domain file(s)",
-                    files.len()
-                );
-                exit_code::OK
-            }
-            Err(e) => fail(None, exit_code::BAD_INPUT, &e),
-        },
+        Command::Cleanup { prefix } => cleanup(Role::Cutter, &prefix),
     }
 }

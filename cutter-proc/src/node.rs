@@ -196,3 +196,12 @@ pub fn run_standalone(
         })
         .collect()
 }
+
+impl ipc_types::process::PeerFailure for NodeError {
+    fn cosim(&self) -> Option<&CosimError> {
+        match self {
+            NodeError::Cosim(c) => Some(c),
+            _ => None,
+        }
+    }
+}

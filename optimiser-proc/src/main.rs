@@ -26,11 +26,7 @@ fn main() -> ExitCode {
 }
 
 fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
-    print_error("optimiser-proc", err);
-    if let Some(p) = prefix {
-        abort_peers(p, Role::Optimiser, code, &format!("optimiser: {err}"));
-    }
-    code
+    ipc_types::process::fail(Role::Optimiser, prefix, code, err)
 }
 
 fn real_main(cli: Cli) -> i32 {

@@ -3,7 +3,6 @@
 //! reference configuration (the same rule robot-proc applies).
 
 use ipc_types::job::{Job, JobError, JobSource};
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use robot_proc::node::{kinematics_from_job, reference_configuration};
 
 use crate::plan::Plan;
@@ -24,11 +23,7 @@ pub fn check_reachable(
     }
     for i in idx {
         let sp = &plan.setpoints[i];
-        let o = sp.orientation;
-        let pose = Isometry3::from_parts(
-            Translation3::new(sp.position[0], sp.position[1], sp.position[2]),
-            UnitQuaternion::from_quaternion(Quaternion::new(o[3], o[0], o[1], o[2])),
-        );
+        let pose = robot_proc::node::isometry(&sp.position, &sp.orientation);
         match kin.ik_nearest(&pose, &q) {
             Ok(sol) => q = sol,
             Err(e) => {

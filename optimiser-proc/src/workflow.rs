@@ -9,8 +9,7 @@ use ipc_types::{CosimError, Transport};
 use serde::Serialize;
 
 use crate::cosim::Cosim;
-use crate::plan::{job_trajectory, plan_from, Plan};
-use crate::reach::check_reachable;
+use crate::plan::Plan;
 use crate::record::{records, run_csv, summarise, write_file, RunSummary};
 
 /// Failure of the optimiser.
@@ -43,11 +42,7 @@ impl WorkflowError {
 
 /// Plan and validate a job before connecting to anything.
 pub fn prepare(job: &Job, src: &JobSource) -> Result<Plan, JobError> {
-    let traj = job_trajectory(job).map_err(|e| crate::plan::trajectory_job_error(job, src, e))?;
-    let plan = plan_from(&traj, job.dt())
-        .map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
-    check_reachable(job, src, &plan, 50)?;
-    Ok(plan)
+    crate::stages::prepare_trajectory(job, src).map(|(_, plan)| plan)
 }
 
 /// `summary.json` of a single-run job.

@@ -21,12 +21,8 @@ pub struct Cli {
 pub enum Command {
     /// Join a co-simulation as its robot (iceoryx2 services `<prefix>/...`).
     Run {
-        /// Job file (TOML) shared by the process set.
-        #[arg(long)]
-        job: PathBuf,
-        /// Service prefix of the process set.
-        #[arg(long)]
-        prefix: String,
+        #[command(flatten)]
+        peer: ipc_types::process::PeerArgs,
         /// Robot model: flexible or rigid (default: the job's robot.model, else flexible).
         #[arg(long)]
         model: Option<String>,
@@ -37,12 +33,6 @@ pub enum Command {
         /// the TX200 shoulder height). Malformed or physically impossible file → exit 2 naming the entry.
         #[arg(long, value_name = "PATH")]
         model_file: Option<PathBuf>,
-        /// Deadline for a peer's message during a run (s).
-        #[arg(long, default_value_t = 5.0)]
-        deadline_s: f64,
-        /// Busy-poll time before blocking on the wake event (µs).
-        #[arg(long, default_value_t = 20)]
-        spin_us: u64,
     },
     /// Run on its own: setpoints CSV (and optional forces CSV) in, TCP-state CSV out.
     Standalone {

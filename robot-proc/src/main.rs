@@ -4,13 +4,12 @@ mod cli;
 
 use std::path::Path;
 use std::process::ExitCode;
-use std::time::Duration;
 
 use clap::Parser;
 use ipc_types::job::Job;
-use ipc_types::process::{abort_peers, init_tracing, interrupt_flag, print_error, read_text};
-use ipc_types::{exit_code, iox::IoxTransport, serve, Endpoint, Role, WaitConfig};
-use robot_proc::node::{model_from_job_with, run_standalone, NodeError, RobotLoop};
+use ipc_types::process::{cleanup, init_tracing, read_text, serve_peer};
+use ipc_types::{exit_code, Role};
+use robot_proc::node::{model_from_job_with, run_standalone, RobotLoop};
 use robot_proc::RobotError;
 
 use cli::{Cli, Command};
@@ -22,11 +21,7 @@ fn main() -> ExitCode {
 }
 
 fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
-    print_error("robot-proc", err);
-    if let Some(p) = prefix {
-        abort_peers(p, Role::Robot, code, &format!("robot: {err}"));
-    }
-    code
+    ipc_types::process::fail(Role::Robot, prefix, code, err)
 }
 
 /// The robot model `name` for a job; `--model-file` only applies to the flexible model.
@@ -48,69 +43,29 @@ fn build_model(
 fn real_main(cli: Cli) -> i32 {
     match cli.command {
         Command::Run {
-            job,
-            prefix,
+            peer,
             model,
             model_file,
-            deadline_s,
-            spin_us,
         } => {
-            if let Err(e) = ipc_types::names::validate_prefix(&prefix) {
-                eprintln!("robot-proc: error: {e}");
-                return exit_code::BAD_INPUT;
-            }
-            if !(deadline_s.is_finite() && deadline_s > 0.0 && deadline_s <= 3600.0) {
-                eprintln!("robot-proc: error: --deadline-s {deadline_s} outside (0, 3600] s");
-                return exit_code::BAD_INPUT;
-            }
-            let flag = match interrupt_flag() {
+            let flag = match peer.check(Role::Robot) {
                 Ok(f) => f,
-                Err(e) => {
-                    eprintln!("robot-proc: error: {e}");
-                    return exit_code::RUN_FAILED;
-                }
+                Err(code) => return code,
             };
-            let (job, _src) = match Job::load(&job) {
+            let (job, _src) = match Job::load(&peer.job) {
                 Ok(j) => j,
-                Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
+                Err(e) => return fail(Some(&peer.prefix), exit_code::BAD_INPUT, &e),
             };
             let name = model
                 .or(job.robot.model.clone())
                 .unwrap_or_else(|| robot_proc::node::DEFAULT_MODEL.into());
             let robot = match build_model(&job, &name, model_file.as_deref()) {
                 Ok(m) => m,
-                Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
+                Err(e) => return fail(Some(&peer.prefix), exit_code::BAD_INPUT, &e),
             };
-            let transport = match IoxTransport::new(&prefix, Role::Robot) {
-                Ok(t) => t,
-                Err(e) => return fail(None, exit_code::RUN_FAILED, &e),
-            };
-            let wait = WaitConfig {
-                deadline: Duration::from_secs_f64(deadline_s),
-                spin: Duration::from_micros(spin_us),
-                ..Default::default()
-            };
-            let mut ep = Endpoint::new(transport, wait).with_interrupt(flag);
-            let mut lp = RobotLoop::new(robot);
-            tracing::info!(model = name, prefix, "robot-proc ready");
-            match serve(&mut ep, &mut lp) {
-                Ok(()) => exit_code::OK,
-                Err(e) => {
-                    let code = match &e {
-                        NodeError::Cosim(c) => c.exit_code(),
-                        NodeError::Model { .. } => exit_code::RUN_FAILED,
-                    };
-                    print_error("robot-proc", &e);
-                    // Peers that aborted already know; tell the others.
-                    if !matches!(
-                        e,
-                        NodeError::Cosim(ipc_types::CosimError::PeerAborted { .. })
-                    ) {
-                        ep.send_abort(code, &format!("robot: {e}"));
-                    }
-                    code
-                }
-            }
+            tracing::info!(model = name, "robot model built");
+            serve_peer(Role::Robot, &peer, flag, &mut RobotLoop::new(robot), |_| {
+                exit_code::OK
+            })
         }
         Command::Standalone {
             job,
@@ -180,17 +135,7 @@ fn real_main(cli: Cli) -> i32 {
             force_n,
             json,
         } => analyse(&job, model_file.as_deref(), q_deg, force_n, json),
-        Command::Cleanup { prefix } => match ipc_types::iox::cleanup_dead_nodes(&prefix) {
-            Ok(n) => {
-                let files = ipc_types::iox::remove_domain_files_if_unused(&prefix);
-                println!(
-                    "cleaned {n} dead node(s), removed {} domain file(s)",
-                    files.len()
-                );
-                exit_code::OK
-            }
-            Err(e) => fail(None, exit_code::BAD_INPUT, &e),
-        },
+        Command::Cleanup { prefix } => cleanup(Role::Robot, &prefix),
     }
 }
 

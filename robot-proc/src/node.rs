@@ -3,11 +3,11 @@
 //! publish TcpState_n, wait for F_n and Setpoint_{n+1}, integrate t_n → t_{n+1}.
 
 use std::path::Path;
-use std::time::Instant;
 
 use ipc_types::job::Job;
 use ipc_types::{
-    Control, CosimError, Endpoint, Message, MillingForce, Setpoint, StepLoop, TcpState, Transport,
+    Control, CosimError, Endpoint, Message, MillingForce, Role, Setpoint, StepLoop, TcpState,
+    Transport,
 };
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
@@ -130,10 +130,8 @@ pub fn model_from_job_with(
 pub struct RobotLoop {
     /// The model being driven.
     pub model: Box<dyn RobotSimulator>,
-    /// Newton iterations summed over the last run.
+    /// Newton iterations summed over the last run (logged at debug level at the end of each run).
     pub newton_iterations: u64,
-    /// Wall time spent inside the model over the last run (s), for the summary log.
-    pub model_seconds: f64,
 }
 
 impl RobotLoop {
@@ -142,7 +140,6 @@ impl RobotLoop {
         Self {
             model,
             newton_iterations: 0,
-            model_seconds: 0.0,
         }
     }
 }
@@ -157,25 +154,19 @@ impl StepLoop for RobotLoop {
     ) -> Result<u64, NodeError> {
         let (steps, dt) = (start.steps, start.dt);
         self.newton_iterations = 0;
-        self.model_seconds = 0.0;
         if steps == 0 {
             return Ok(0);
         }
         let sp = ep.recv_setpoint(0)?;
-        let t0 = Instant::now();
         let mut sample = self
             .model
             .start(&command(&sp), dt)
             .map_err(|source| NodeError::Model { step: 0, source })?;
-        self.model_seconds += t0.elapsed().as_secs_f64();
-        ep.send(&Message::Tcp(tcp_state(
-            ep.header(0, sp.header.time),
-            &sample,
-        )))?;
+        let msg = Message::Tcp(tcp_state(ep.header(0, sp.header.time), &sample));
+        ep.send_step(&msg, Role::Cutter, 0, steps == 1)?;
         for n in 0..steps - 1 {
             let f = ep.recv_force(n)?;
             let sp = ep.recv_setpoint(n + 1)?;
-            let t0 = Instant::now();
             sample = self
                 .model
                 .step(&command(&sp), &wrench(&f))
@@ -183,15 +174,17 @@ impl StepLoop for RobotLoop {
                     step: n + 1,
                     source,
                 })?;
-            self.model_seconds += t0.elapsed().as_secs_f64();
             self.newton_iterations += self.model.stats().newton_iterations as u64;
-            ep.send(&Message::Tcp(tcp_state(
-                ep.header(n + 1, sp.header.time),
-                &sample,
-            )))?;
+            let msg = Message::Tcp(tcp_state(ep.header(n + 1, sp.header.time), &sample));
+            ep.send_step(&msg, Role::Cutter, n + 1, n + 2 == steps)?;
         }
         // The last force closes the lock-step of this run.
         ep.recv_force(steps - 1)?;
+        tracing::debug!(
+            steps,
+            newton_iterations = self.newton_iterations,
+            "robot run done"
+        );
         Ok(steps)
     }
 }
@@ -285,4 +278,13 @@ fn flexible_from_job(
     Ok(Box::new(crate::gravity::GravityCalibrated::new(Box::new(
         robot,
     ))))
+}
+
+impl ipc_types::process::PeerFailure for NodeError {
+    fn cosim(&self) -> Option<&CosimError> {
+        match self {
+            NodeError::Cosim(c) => Some(c),
+            _ => None,
+        }
+    }
 }

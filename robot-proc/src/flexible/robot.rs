@@ -277,18 +277,7 @@ impl FlexibleRobot {
 
     /// Mechanical energy: kinetic + gravity potential + spring energy (J) of the current state.
     pub fn energy(&mut self) -> f64 {
-        let s = self.state;
-        set_state(
-            &self.model,
-            &mut self.data,
-            &self.act.q,
-            &self.act.qd,
-            &self.act.qdd,
-            &s.x,
-            &s.xd,
-            &s.xdd,
-        );
-        forward_pass(&self.model, &mut self.data, false);
+        let s = self.load_current_state();
         kinetic_energy(&self.model, &self.data)
             + gravity_energy(&self.model, &self.data)
             + self.model.spring_energy(&s.x)
@@ -296,6 +285,13 @@ impl FlexibleRobot {
 
     /// The actual TCP state of the current state.
     pub fn sample(&mut self) -> TcpSample {
+        self.load_current_state();
+        self.sample_from_data()
+    }
+
+    /// Put the current actuated motion and free state into the workspace and run the kinematic pass;
+    /// returns the free state.
+    fn load_current_state(&mut self) -> FreeState {
         let s = self.state;
         set_state(
             &self.model,
@@ -308,7 +304,7 @@ impl FlexibleRobot {
             &s.xdd,
         );
         forward_pass(&self.model, &mut self.data, false);
-        self.sample_from_data()
+        s
     }
 
     fn sample_from_data(&self) -> TcpSample {

@@ -2,24 +2,19 @@
 //! wrench. Used to check that the launcher swaps processes and that a known force reaches the robot.
 
 use std::process::ExitCode;
-use std::time::Duration;
 
 use clap::Parser;
-use ipc_types::process::{interrupt_flag, print_error};
+use ipc_types::process::{serve_peer, PeerArgs};
 use ipc_types::{
-    exit_code, iox::IoxTransport, serve, Control, CosimError, Endpoint, Message, MillingForce,
-    Role, StepLoop, Transport, WaitConfig,
+    exit_code, Control, CosimError, Endpoint, Message, MillingForce, Role, StepLoop, Transport,
 };
 
 /// Constant-force cutter (test double).
 #[derive(Debug, Parser)]
 struct Cli {
-    /// Job file (accepted for protocol compatibility, not read).
-    #[arg(long)]
-    job: std::path::PathBuf,
-    /// Service prefix.
-    #[arg(long)]
-    prefix: String,
+    /// Co-simulation options (the job file is accepted for protocol compatibility, not read).
+    #[command(flatten)]
+    peer: PeerArgs,
     /// Force on the tool (N, world): fx,fy,fz.
     #[arg(
         long,
@@ -31,9 +26,6 @@ struct Cli {
     /// Raise the force from zero with a half-cosine over this time (s); 0 = a step at t = 0.
     #[arg(long, default_value_t = 0.0)]
     ramp_s: f64,
-    /// Deadline (s).
-    #[arg(long, default_value_t = 5.0)]
-    deadline_s: f64,
 }
 
 struct Constant([f64; 3], f64);
@@ -67,7 +59,6 @@ impl StepLoop for Constant {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let _ = &cli.job;
     if cli.force_n.len() != 3 {
         eprintln!(
             "const-force-cutter: error: --force-n needs 3 components, got {}",
@@ -75,38 +66,14 @@ fn main() -> ExitCode {
         );
         return ExitCode::from(exit_code::BAD_INPUT as u8);
     }
-    let flag = match interrupt_flag() {
+    let flag = match cli.peer.check(Role::Cutter) {
         Ok(f) => f,
-        Err(e) => {
-            eprintln!("const-force-cutter: error: {e}");
-            return ExitCode::from(1);
-        }
+        Err(code) => return ExitCode::from(code as u8),
     };
-    let t = match IoxTransport::new(&cli.prefix, Role::Cutter) {
-        Ok(t) => t,
-        Err(e) => {
-            print_error("const-force-cutter", &e);
-            return ExitCode::from(1);
-        }
-    };
-    let wait = WaitConfig {
-        deadline: Duration::from_secs_f64(cli.deadline_s),
-        ..Default::default()
-    };
-    let mut ep = Endpoint::new(t, wait).with_interrupt(flag);
     let mut lp = Constant(
         [cli.force_n[0], cli.force_n[1], cli.force_n[2]],
         cli.ramp_s.max(0.0),
     );
-    match serve(&mut ep, &mut lp) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            print_error("const-force-cutter", &e);
-            let code = e.exit_code();
-            if !matches!(e, CosimError::PeerAborted { .. }) {
-                ep.send_abort(code, &format!("cutter: {e}"));
-            }
-            ExitCode::from(code as u8)
-        }
-    }
+    let code = serve_peer(Role::Cutter, &cli.peer, flag, &mut lp, |_| exit_code::OK);
+    ExitCode::from(code as u8)
 }
