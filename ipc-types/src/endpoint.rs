@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::messages::*;
-use crate::names::Role;
+use crate::names::{Channel, Role};
 use crate::transport::{Message, PeerLiveness, Transport, TransportError};
 
 /// Exit codes shared by the binaries.
@@ -29,9 +29,16 @@ pub mod exit_code {
     pub const INTERRUPTED: i32 = 130;
 }
 
-/// The optimiser is woken every this many steps by the robot and the cutter (it must stay below the setpoint
-/// window so the robot never starves).
-pub const OPTIMISER_WAKE_STRIDE: u64 = 16;
+/// The optimiser is woken by the cutter every this many steps (at most half the setpoint window, so that the
+/// robot does not run out of setpoints while the optimiser is being scheduled).
+pub const OPTIMISER_WAKE_STRIDE: u64 = 64;
+
+/// While spinning for one message kind, every this many rounds poll every channel (aborts first) instead of
+/// the expected one only.
+const FULL_POLL_EVERY: u32 = 64;
+
+/// While spinning, read the clock every this many rounds.
+const CLOCK_EVERY: u32 = 8;
 
 /// Timing of receives.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -215,8 +222,9 @@ impl<T: Transport> Endpoint<T> {
     }
 
     /// Publish a step's data message (TcpState, MillingForce) from the critical path: wake the critical peer
-    /// always, and the optimiser (which only needs to keep its setpoint window full) every
-    /// [`OPTIMISER_WAKE_STRIDE`] steps and at the last step.
+    /// always; wake the optimiser (which only needs to keep its setpoint window full) with the message that
+    /// closes a step, the milling force, every [`OPTIMISER_WAKE_STRIDE`] steps and at the last step: it then
+    /// finds both messages of every step up to that one.
     pub fn send_step(
         &mut self,
         msg: &Message,
@@ -226,7 +234,8 @@ impl<T: Transport> Endpoint<T> {
     ) -> Result<(), CosimError> {
         self.transport.send(msg)?;
         self.transport.wake(critical_peer)?;
-        if last || step.is_multiple_of(OPTIMISER_WAKE_STRIDE) {
+        if matches!(msg, Message::Force(_)) && (last || step.is_multiple_of(OPTIMISER_WAKE_STRIDE))
+        {
             self.transport.wake(Role::Optimiser)?;
         }
         Ok(())
@@ -257,21 +266,27 @@ impl<T: Transport> Endpoint<T> {
     /// Move every available message into the per-kind queues. An abort notice becomes an error.
     fn pump(&mut self) -> Result<(), CosimError> {
         while let Some(m) = self.transport.try_recv()? {
-            match m {
-                Message::Abort(a) => {
-                    let peer = Role::from_u32(a.header.sender).unwrap_or(Role::Optimiser);
-                    return Err(CosimError::PeerAborted {
-                        peer,
-                        exit_code: a.exit_code,
-                        reason: a.reason().to_string(),
-                    });
-                }
-                Message::Setpoint(x) => self.setpoints.push_back(x),
-                Message::Tcp(x) => self.tcp.push_back(x),
-                Message::Force(x) => self.force.push_back(x),
-                Message::Control(x) => self.control.push_back(x),
-                Message::Status(x) => self.status.push_back(x),
+            self.route(m)?;
+        }
+        Ok(())
+    }
+
+    /// Queue one received message by kind. An abort notice becomes an error.
+    fn route(&mut self, m: Message) -> Result<(), CosimError> {
+        match m {
+            Message::Abort(a) => {
+                let peer = Role::from_u32(a.header.sender).unwrap_or(Role::Optimiser);
+                return Err(CosimError::PeerAborted {
+                    peer,
+                    exit_code: a.exit_code,
+                    reason: a.reason().to_string(),
+                });
             }
+            Message::Setpoint(x) => self.setpoints.push_back(x),
+            Message::Tcp(x) => self.tcp.push_back(x),
+            Message::Force(x) => self.force.push_back(x),
+            Message::Control(x) => self.control.push_back(x),
+            Message::Status(x) => self.status.push_back(x),
         }
         Ok(())
     }
@@ -279,6 +294,7 @@ impl<T: Transport> Endpoint<T> {
     /// Wait until `take` yields a message from `peer`.
     fn wait_for<M>(
         &mut self,
+        ch: Channel,
         peer: Role,
         what: &'static str,
         step: Option<u64>,
@@ -290,14 +306,30 @@ impl<T: Transport> Endpoint<T> {
             Phase::Run => self.wait.deadline,
             Phase::Idle => self.wait.idle_deadline,
         };
+        // Fastest path: already queued.
+        if let Some(m) = take(self)? {
+            return Ok(m);
+        }
         let start = Instant::now();
-        // Fast path: poll and spin.
+        // Fast path: spin on the one channel expected (a poll of every channel, aborts first, every
+        // FULL_POLL_EVERY rounds and always before blocking).
+        let mut round = 1u32;
         loop {
-            self.pump()?;
+            if round.is_multiple_of(FULL_POLL_EVERY) {
+                self.pump()?;
+            } else {
+                while let Some(m) = self.transport.try_recv_on(ch)? {
+                    self.route(m)?;
+                    if let Some(m) = take(self)? {
+                        return Ok(m);
+                    }
+                }
+            }
             if let Some(m) = take(self)? {
                 return Ok(m);
             }
-            if start.elapsed() >= self.wait.spin {
+            round = round.wrapping_add(1);
+            if round.is_multiple_of(CLOCK_EVERY) && start.elapsed() >= self.wait.spin {
                 break;
             }
             std::hint::spin_loop();
@@ -354,48 +386,70 @@ impl<T: Transport> Endpoint<T> {
 
     /// Receive the setpoint of `step` of the current run (robot side).
     pub fn recv_setpoint(&mut self, step: u64) -> Result<Setpoint, CosimError> {
-        self.wait_for(Role::Optimiser, "setpoint", Some(step), Phase::Run, |e| {
-            take_data(&mut e.setpoints, Role::Optimiser, e.run_id, step)
-        })
+        self.wait_for(
+            Channel::Setpoint,
+            Role::Optimiser,
+            "setpoint",
+            Some(step),
+            Phase::Run,
+            |e| take_data(&mut e.setpoints, Role::Optimiser, e.run_id, step),
+        )
     }
 
     /// Receive the TCP state of `step` (cutter and optimiser side).
     pub fn recv_tcp(&mut self, step: u64) -> Result<TcpState, CosimError> {
-        self.wait_for(Role::Robot, "TCP state", Some(step), Phase::Run, |e| {
-            take_data(&mut e.tcp, Role::Robot, e.run_id, step)
-        })
+        self.wait_for(
+            Channel::Tcp,
+            Role::Robot,
+            "TCP state",
+            Some(step),
+            Phase::Run,
+            |e| take_data(&mut e.tcp, Role::Robot, e.run_id, step),
+        )
     }
 
     /// Receive the milling force of `step` (robot and optimiser side).
     pub fn recv_force(&mut self, step: u64) -> Result<MillingForce, CosimError> {
-        self.wait_for(Role::Cutter, "milling force", Some(step), Phase::Run, |e| {
-            take_data(&mut e.force, Role::Cutter, e.run_id, step)
-        })
+        self.wait_for(
+            Channel::Force,
+            Role::Cutter,
+            "milling force",
+            Some(step),
+            Phase::Run,
+            |e| take_data(&mut e.force, Role::Cutter, e.run_id, step),
+        )
     }
 
     /// Receive the next control message (robot and cutter side).
     pub fn recv_control(&mut self, phase: Phase) -> Result<Control, CosimError> {
-        self.wait_for(Role::Optimiser, "a control message", None, phase, |e| {
-            let Some(m) = e.control.pop_front() else {
-                return Ok(None);
-            };
-            check_header(&m.header, Role::Optimiser)?;
-            if let Some(f) = m.first_non_finite() {
-                return Err(proto(
-                    Role::Optimiser,
-                    m.header.step,
-                    format!("control field {f} is not finite"),
-                ));
-            }
-            if m.kind().is_none() {
-                return Err(proto(
-                    Role::Optimiser,
-                    m.header.step,
-                    format!("unknown control kind {}", m.kind),
-                ));
-            }
-            Ok(Some(m))
-        })
+        self.wait_for(
+            Channel::Control,
+            Role::Optimiser,
+            "a control message",
+            None,
+            phase,
+            |e| {
+                let Some(m) = e.control.pop_front() else {
+                    return Ok(None);
+                };
+                check_header(&m.header, Role::Optimiser)?;
+                if let Some(f) = m.first_non_finite() {
+                    return Err(proto(
+                        Role::Optimiser,
+                        m.header.step,
+                        format!("control field {f} is not finite"),
+                    ));
+                }
+                if m.kind().is_none() {
+                    return Err(proto(
+                        Role::Optimiser,
+                        m.header.step,
+                        format!("unknown control kind {}", m.kind),
+                    ));
+                }
+                Ok(Some(m))
+            },
+        )
     }
 
     /// Non-blocking: a control message already received, if any (robot and cutter side, during a run).
@@ -417,7 +471,7 @@ impl<T: Transport> Endpoint<T> {
             StatusKind::RunDone => "the end-of-run acknowledgement",
         };
         let run_id = self.run_id;
-        self.wait_for(peer, what, None, phase, move |e| {
+        self.wait_for(Channel::Status, peer, what, None, phase, move |e| {
             let mut i = 0;
             while i < e.status.len() {
                 let m = e.status[i];

@@ -32,6 +32,14 @@
 //! version is a [`CosimError::Protocol`] naming the step and the peer. A peer that misses the deadline or whose
 //! node is dead is a [`CosimError::PeerTimeout`] / [`CosimError::PeerDied`] naming it.
 //!
+//! # Waiting and waking (the cost of the lock-step)
+//! A receiver first takes what is already queued, then spins on the one channel it expects (every 64th round
+//! it polls every channel, aborts first), then raises its sleep flag, re-checks and blocks on its wake event in
+//! slices. A sender wakes only a peer whose flag is raised. The robot and the cutter wake each other at every
+//! step (when blocked); the optimiser, off the critical path, is woken by the cutter's milling force every
+//! [`endpoint::OPTIMISER_WAKE_STRIDE`] steps and finds every TcpState and force up to that step, then tops up
+//! the setpoint window with one burst. Measured in `BENCHMARKS.md` (`scripts/bench-transport.sh`).
+//!
 //! # Services
 //! `<prefix>/setpoint`, `<prefix>/tcp_state`, `<prefix>/milling_force`, `<prefix>/control`,
 //! `<prefix>/status`, `<prefix>/abort` (publish-subscribe) and `<prefix>/wake/<role>` (events), where the prefix is
@@ -52,5 +60,9 @@ pub use messages::*;
 pub use names::{Channel, Role};
 pub use transport::{inproc, iox, Message, PeerLiveness, Transport, TransportError};
 
-/// How many setpoints the optimiser streams ahead of the last TCP state it received.
-pub const DEFAULT_SETPOINT_WINDOW: u64 = 64;
+/// How many setpoints the optimiser streams ahead of the last TCP state it received. It bounds every queue of
+/// the co-simulation: at most this many + 2 messages of one channel wait for a receiver, which must fit the
+/// iceoryx2 subscriber buffer; and the optimiser must be woken well before the robot runs out of setpoints.
+pub const DEFAULT_SETPOINT_WINDOW: u64 = 192;
+const _: () = assert!(DEFAULT_SETPOINT_WINDOW as usize + 2 < transport::iox::SUBSCRIBER_BUFFER);
+const _: () = assert!(2 * endpoint::OPTIMISER_WAKE_STRIDE <= DEFAULT_SETPOINT_WINDOW);

@@ -170,3 +170,98 @@ fn dead_peer_detected_before_deadline() {
         "{e}"
     );
 }
+
+/// The cutter side of [`wakes_and_aborts`]: after 200 ms, either a step's force with its wake-up or an abort;
+/// the transport stays alive until `done`.
+fn cutter_after_pause<U: Transport>(
+    cutter: impl FnOnce() -> U + Send + 'static,
+    abort: bool,
+    done: std::sync::mpsc::Receiver<()>,
+) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut c = Endpoint::new(cutter(), WaitConfig::default());
+        c.begin_run(1);
+        std::thread::sleep(Duration::from_millis(200));
+        if abort {
+            c.send_abort(1, "engine failure");
+        } else {
+            let f = MillingForce {
+                header: c.header(0, 0.0),
+                force: [4.0, 5.0, 6.0],
+                ..Default::default()
+            };
+            c.send_step(&Message::Force(f), Role::Robot, 0, false)
+                .unwrap();
+        }
+        let _ = done.recv_timeout(Duration::from_secs(30));
+    })
+}
+
+/// (1) A receiver blocked on its wake event (no spin, 20 s blocking slices) is woken by the sender's wake-up
+/// at once, not by the end of its slice: the sleep-flag protocol loses no wake-up. (2) A receiver spinning on
+/// one channel (10 s of spin) still sees an abort notice on another one promptly. `make` gives a robot
+/// transport and the maker of its cutter peer (called in the cutter's thread).
+fn wakes_and_aborts<T: Transport, U: Transport, F: FnOnce() -> U + Send + 'static>(
+    make: impl Fn() -> (T, F),
+) {
+    for (abort, spin) in [(false, Duration::ZERO), (true, Duration::from_secs(10))] {
+        let wait = WaitConfig {
+            spin,
+            slice: Duration::from_secs(20),
+            deadline: Duration::from_secs(30),
+            ..Default::default()
+        };
+        let (robot, make_cutter) = make();
+        let mut robot = Endpoint::new(robot, wait);
+        robot.begin_run(1);
+        let (tx, rx) = std::sync::mpsc::channel();
+        let h = cutter_after_pause(make_cutter, abort, rx);
+        let t0 = Instant::now();
+        let r = robot.recv_force(0);
+        let waited = t0.elapsed();
+        tx.send(()).unwrap();
+        h.join().unwrap();
+        if abort {
+            assert!(
+                matches!(
+                    r,
+                    Err(CosimError::PeerAborted {
+                        peer: Role::Cutter,
+                        ..
+                    })
+                ),
+                "{r:?}"
+            );
+        } else {
+            assert_eq!(r.unwrap().force, [4.0, 5.0, 6.0]);
+        }
+        assert!(
+            waited >= Duration::from_millis(150) && waited < Duration::from_secs(5),
+            "abort {abort}: waited {waited:?}"
+        );
+    }
+}
+
+#[test]
+fn inproc_wakes_and_aborts() {
+    wakes_and_aborts(|| {
+        let [_o, r, c] = inproc::inproc_set();
+        (r, move || c)
+    });
+}
+
+#[test]
+fn iox_wakes_and_aborts() {
+    let prefix = fresh_prefix();
+    {
+        let _o = iox::IoxTransport::new(&prefix, Role::Optimiser).unwrap();
+        wakes_and_aborts(|| {
+            let p = prefix.clone();
+            (
+                iox::IoxTransport::new(&prefix, Role::Robot).unwrap(),
+                move || iox::IoxTransport::new(&p, Role::Cutter).unwrap(),
+            )
+        });
+    }
+    assert_eq!(leftovers(&prefix), Vec::<String>::new());
+}

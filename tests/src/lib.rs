@@ -31,6 +31,14 @@ pub fn bin(name: &str) -> Result<PathBuf> {
     Ok(p)
 }
 
+/// The optimiser's receive timing, as in the binary (`--spin-us 0`): it is off the critical path.
+fn optimiser_wait(wait: WaitConfig) -> WaitConfig {
+    WaitConfig {
+        spin: Duration::ZERO,
+        ..wait
+    }
+}
+
 /// A bundled job file.
 pub fn job(rel: &str) -> PathBuf {
     root().join(rel)
@@ -170,7 +178,7 @@ pub fn run_inproc(
         serve(&mut ep, &mut cutter_proc::node::CutterLoop { engine })
             .map_err(|e| anyhow!("cutter: {e}"))
     });
-    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, wait))?;
+    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, optimiser_wait(wait)))?;
     let summary = optimiser_proc::workflow::run_single(
         &mut cosim,
         &job_path.display().to_string(),
@@ -183,6 +191,46 @@ pub fn run_inproc(
     rt.join().map_err(|_| anyhow!("robot thread panicked"))??;
     ct.join().map_err(|_| anyhow!("cutter thread panicked"))??;
     Ok(summary)
+}
+
+/// The initial run of a job without any transport: the robot model and the cutter engine called in turn in
+/// one thread, with the same message conversions and recording as the co-simulation — the compute floor of the
+/// transport benchmark. Returns (steps, wall seconds of the run).
+pub fn run_direct(job_path: &Path, robot_model: &str, cutter_engine: &str) -> Result<(u64, f64)> {
+    use ipc_types::{Header, Role};
+    use robot_proc::node::{command, tcp_state, wrench};
+    let (job, src) = Job::load(job_path)?;
+    let plan = optimiser_proc::workflow::prepare(&job, &src)?;
+    let mut robot = robot_proc::node::model_from_job(&job, robot_model)?;
+    let mut engine = cutter_proc::node::engine_from_job(&job, cutter_engine)?;
+    let sps = &plan.setpoints;
+    let Some(first) = sps.first() else {
+        return Ok((0, 0.0));
+    };
+    let t0 = Instant::now();
+    engine.reset(plan.dt);
+    let mut tcp = Vec::with_capacity(sps.len());
+    let mut force = Vec::with_capacity(sps.len());
+    let mut sample = robot.start(&command(first), plan.dt)?;
+    for (n, sp) in sps.iter().enumerate() {
+        let t = tcp_state(
+            Header::new(Role::Robot, 1, n as u64, sp.header.time),
+            &sample,
+        );
+        let r = engine.step(&cutter_proc::node::tool_state(&t))?;
+        let f = cutter_proc::node::milling_force(
+            Header::new(Role::Cutter, 1, n as u64, sp.header.time),
+            &r,
+        );
+        tcp.push(t);
+        force.push(f);
+        if let Some(next) = sps.get(n + 1) {
+            sample = robot.step(&command(next), &wrench(&f))?;
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    std::hint::black_box((&tcp, &force));
+    Ok((sps.len() as u64, wall))
 }
 
 /// Run the workflow stages (initial + compensation) in-process on a job; returns the summary.
@@ -229,7 +277,7 @@ pub fn run_inproc_all(
         serve(&mut ep, &mut cutter_proc::node::CutterLoop { engine })
             .map_err(|e| anyhow!("cutter: {e}"))
     });
-    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, wait))?;
+    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, optimiser_wait(wait)))?;
     let mut params = WorkflowParams::from_job(&job);
     params.compensation.max_iterations = max_iterations;
     let summary = {

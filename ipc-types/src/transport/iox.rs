@@ -434,6 +434,18 @@ impl Transport for IoxTransport {
         Ok(None)
     }
 
+    fn try_recv_on(&mut self, ch: Channel) -> Result<Option<Message>, TransportError> {
+        let p = &self.inner().ports;
+        Ok(match ch {
+            Channel::Setpoint => recv(&p.sub_setpoint, ch)?.map(Message::Setpoint),
+            Channel::Tcp => recv(&p.sub_tcp, ch)?.map(Message::Tcp),
+            Channel::Force => recv(&p.sub_force, ch)?.map(Message::Force),
+            Channel::Control => recv(&p.sub_control, ch)?.map(Message::Control),
+            Channel::Status => recv(&p.sub_status, ch)?.map(Message::Status),
+            Channel::Abort => return self.try_recv(),
+        })
+    }
+
     fn wait(&mut self, timeout: Duration) -> Result<(), TransportError> {
         let me = self.role;
         self.counters[0] += 1;

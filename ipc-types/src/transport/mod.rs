@@ -86,6 +86,13 @@ pub trait Transport {
     fn wake(&mut self, peer: Role) -> Result<(), TransportError>;
     /// Take the next received message, if any, without blocking. Abort notices come first.
     fn try_recv(&mut self) -> Result<Option<Message>, TransportError>;
+    /// Take the next received message, looking only at channel `ch` where the transport keeps channels apart
+    /// (the cheap poll of a receiver spinning for one message kind). It may return a message of another channel
+    /// (the default takes any message); aborts are only guaranteed to be seen by [`Transport::try_recv`].
+    fn try_recv_on(&mut self, ch: Channel) -> Result<Option<Message>, TransportError> {
+        let _ = ch;
+        self.try_recv()
+    }
     /// Block until a message may be available or `timeout` elapsed.
     fn wait(&mut self, timeout: Duration) -> Result<(), TransportError>;
     /// Liveness of a peer.
