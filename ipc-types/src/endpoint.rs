@@ -43,7 +43,8 @@ const CLOCK_EVERY: u32 = 8;
 /// Timing of receives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WaitConfig {
-    /// Busy-poll time before blocking (default 20 µs).
+    /// Busy-poll time before blocking (default 100 µs: longer than a step of the dexel cutter or the flexible
+    /// robot, so that the lock-step partner does not block at every step).
     pub spin: Duration,
     /// Longest blocking slice between liveness / interrupt checks (default 100 ms).
     pub slice: Duration,
@@ -58,7 +59,7 @@ pub struct WaitConfig {
 impl Default for WaitConfig {
     fn default() -> Self {
         Self {
-            spin: Duration::from_micros(20),
+            spin: Duration::from_micros(100),
             slice: Duration::from_millis(100),
             deadline: Duration::from_secs(5),
             startup_deadline: Duration::from_secs(30),

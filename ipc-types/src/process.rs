@@ -97,8 +97,10 @@ pub struct PeerArgs {
     /// Deadline for a peer's message during a run (s).
     #[arg(long, default_value_t = 5.0)]
     pub deadline_s: f64,
-    /// Busy-poll time before blocking on the wake event (µs).
-    #[arg(long, default_value_t = 20)]
+    /// Busy-poll time before blocking on the wake event (µs). It should exceed the peer's step time (the dexel
+    /// cutter takes ≈ 30 µs, the flexible robot ≈ 12 µs): a receiver that blocks at every step pays a wake-up
+    /// system call and a reschedule per step (BENCHMARKS.md).
+    #[arg(long, default_value_t = 100)]
     pub spin_us: u64,
 }
 
