@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Acceptance of the paper's case (issues 6 and 7): runs the main job on defaults and checks summary.json
-# against the criteria of the issues. Long (about 1.5 min in release); not part of `cargo test`.
+# against the criteria of the issues. About 40 s in release; not part of `cargo test`.
 # usage: scripts/acceptance.sh [OUT_DIR]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,6 +30,12 @@ checks = [
      st["optimised"]["share_below_threshold"] > st["compensated"]["share_below_threshold"],
      f'{st["compensated"]["share_below_threshold"]:.3f} -> {st["optimised"]["share_below_threshold"]:.3f}'),
 ]
+import os
+g1 = sum(1 for l in open(f"{out}/corrected.nc") if l.startswith("G1 ")) if os.path.exists(f"{out}/corrected.nc") else 0
+nsp = sum(1 for _ in open(f"{out}/corrected_setpoints.csv")) if os.path.exists(f"{out}/corrected_setpoints.csv") else 0
+nrun = sum(1 for _ in open(f"{out}/run_optimised.csv"))
+checks.append(("corrected program exported (corrected.nc, a setpoint per step)", g1 > 10 and nsp == nrun,
+               f"{g1} G1 blocks, {nsp - 1} setpoints for {nrun - 1} steps"))
 ok = True
 for name, passed, detail in checks:
     print(f"{'PASS' if passed else 'FAIL'}  {name}: {detail}")

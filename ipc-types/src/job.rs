@@ -265,6 +265,14 @@ impl PathSection {
         std::array::from_fn(|i| o[i] + r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2])
     }
 
+    /// A world point (m) in the program frame (m): the inverse of [`Self::world_from_program`].
+    pub fn program_from_world(&self, w: [f64; 3]) -> [f64; 3] {
+        let r = self.program_rotation();
+        let o = self.program_origin();
+        let d: [f64; 3] = std::array::from_fn(|i| w[i] - o[i]);
+        std::array::from_fn(|j| r[0][j] * d[0] + r[1][j] * d[1] + r[2][j] * d[2])
+    }
+
     /// Read and parse `program` relative to the folder of `src.file` into [`PathSection::parsed_program`].
     /// G-code errors are [`JobError::Parse`] naming the program file and its line; an unreadable file or a
     /// program without a feed move is [`JobError::Invalid`] at `path.program`. No-op for a straight path.
@@ -914,6 +922,34 @@ tool_axis = [0.0, 0.0, -1.0]
 
     fn line(text: &str, prefix: &str) -> usize {
         text.lines().position(|l| l.starts_with(prefix)).unwrap() + 1
+    }
+
+    #[test]
+    fn program_frame_round_trip() {
+        // A rolled, pitched and yawed frame: world → program → world is the identity, and a hand value:
+        // yaw 90° alone maps world (o + (0, 1, 0) m) to program (1, 0, 0) m.
+        let path = |rpy: [f64; 3]| PathSection {
+            start_mm: None,
+            end_mm: None,
+            program: None,
+            program_origin_mm: Some([1000.0, -200.0, 300.0]),
+            program_rpy_deg: Some(rpy),
+            tool_axis: [0.0, 0.0, -1.0],
+            node_spacing_mm: None,
+            max_acceleration_m_s2: None,
+            max_jerk_m_s3: None,
+            parsed_program: None,
+        };
+        let p = path([20.0, -35.0, 130.0]);
+        let w = [1.2, 0.3, -0.4];
+        let back = p.world_from_program(p.program_from_world(w));
+        for i in 0..3 {
+            assert!((back[i] - w[i]).abs() < 1e-14, "{back:?}");
+        }
+        let q = path([0.0, 0.0, 90.0]).program_from_world([1.0, 0.8, 0.3]);
+        for (i, hand) in [1.0, 0.0, 0.0].iter().enumerate() {
+            assert!((q[i] - hand).abs() < 1e-14, "{q:?}");
+        }
     }
 
     #[test]

@@ -260,6 +260,10 @@ fn run_stages<T: ipc_types::Transport>(
         }
     }
     bar.finish_and_clear();
+    // The corrected program, once a correction stage ran.
+    if let [_, .., (name, last)] = shown.as_slice() {
+        wf.export(name, last)?;
+    }
     let refs: Vec<(&str, &optimiser_proc::stages::Simulated)> =
         shown.iter().map(|(n, s)| (*n, s)).collect();
     wf.plot(&refs)?;

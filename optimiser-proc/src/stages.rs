@@ -675,35 +675,98 @@ impl<'a, T: Transport> Workflow<'a, T> {
         Ok((sim, rows))
     }
 
-    /// Export the corrected program of a stage: `corrected.nc` (G-code, compensated node positions, one G1 per
-    /// node with the feed F of the final speed profile at that node, mm and mm/min) and `corrected_setpoints.csv`
-    /// (the commanded TCP poses at every time step, `ipc_types::csv` setpoint columns) — what goes to the robot.
-    pub fn export(&self, sim: &Simulated) -> Result<(), StageError> {
+    /// A clearance point 5 mm back along the tool axis from a world point (m), in the output frame (mm).
+    fn clearance_mm(&self, w: [f64; 3], out_mm: &dyn Fn([f64; 3]) -> [f64; 3]) -> [f64; 3] {
+        let a = self.job.path.tool_axis;
+        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        out_mm(std::array::from_fn(|i| w[i] - 5e-3 * a[i] / n))
+    }
+
+    /// Export the corrected program of the final stage `stage` — what goes to the robot:
+    /// - `corrected.nc`: G-code, one `G1` per path node at its compensated position, with the feed F of the final
+    ///   speed profile over the section ending at that node (mm, mm/min). For a job given as a G-code program
+    ///   it is written in that program's frame (`path.program_origin_mm`, `program_rpy_deg`) with the program's
+    ///   own rapids before and after the pass, so that it replaces the original program one for one; for a
+    ///   straight-path job, in the job's world frame, approached and left along the tool axis 5 mm above the
+    ///   first and last nodes.
+    /// - `corrected_setpoints.csv`: the commanded TCP pose at every time step (world frame, `ipc_types::csv`
+    ///   setpoint columns).
+    pub fn export(&self, stage: &str, sim: &Simulated) -> Result<(), StageError> {
         let traj = &sim.trajectory;
+        let path = &self.job.path;
+        let program = path.program.as_ref().and(path.parsed_program.as_ref());
+        // World (m) → output frame (mm).
+        let out_mm = |w: [f64; 3]| -> [f64; 3] {
+            let p = if program.is_some() {
+                path.program_from_world(w)
+            } else {
+                w
+            };
+            p.map(|c| c * 1e3)
+        };
+        let xyz = |p: [f64; 3]| format!("X{:.4} Y{:.4} Z{:.4}", p[0], p[1], p[2]);
         let mut g = String::new();
         g.push_str(&format!(
-            "(corrected program of {} — compensated path and optimised feed)\n",
+            "(corrected program of {}, stage {stage}: compensated path, final feed)\n",
             self.summary.job
         ));
-        g.push_str("(units mm and mm/min; program frame = robot base frame)\nG21 G90 G17\n");
-        let nodes = traj.path.nodes();
-        let s_nodes = traj.path.node_abscissae();
-        for (i, (h, s)) in nodes.iter().zip(s_nodes).enumerate() {
-            let p = h.translation.vector * 1e3;
-            if i == 0 {
-                g.push_str(&format!("G0 X{:.4} Y{:.4} Z{:.4}\n", p.x, p.y, p.z));
-            } else {
-                // Feed of the section ending at this node: the profile's speed in the middle of the section.
-                let sm = 0.5 * (s_nodes[i - 1] + s);
-                let fm = traj.profile.speed_at(sm) * 60e3;
+        match (program, &path.program) {
+            (Some(_), Some(name)) => {
+                let o = path.program_origin_mm.unwrap_or([0.0; 3]);
+                let r = path.program_rpy_deg.unwrap_or([0.0; 3]);
                 g.push_str(&format!(
-                    "G1 X{:.4} Y{:.4} Z{:.4} F{:.1}\n",
-                    p.x,
-                    p.y,
-                    p.z,
-                    fm.max(1.0)
+                    "(frame of {name}: origin {:.4} {:.4} {:.4} mm, rpy {} {} {} deg in the world)\n",
+                    o[0], o[1], o[2], r[0], r[1], r[2]
                 ));
             }
+            _ => g.push_str("(world frame of the job)\n"),
+        }
+        g.push_str("G21 G90 G17 G94\n");
+        let nodes = traj.path.nodes();
+        let s_nodes = traj.path.node_abscissae();
+        let node_mm = |i: usize| out_mm(nodes[i].translation.vector.into());
+        let rapids_before: Vec<[f64; 3]> = match program {
+            Some(p) => p
+                .blocks
+                .iter()
+                .take_while(|b| !b.is_feed())
+                .map(|b| b.end.into())
+                .map(|e: [f64; 3]| e.map(|c| c * 1e3))
+                .collect(),
+            None => vec![self.clearance_mm(nodes[0].translation.vector.into(), &out_mm)],
+        };
+        let rapids_after: Vec<[f64; 3]> = match program {
+            Some(p) => {
+                let last_feed = p.blocks.iter().rposition(|b| b.is_feed()).unwrap_or(0);
+                p.blocks[last_feed + 1..]
+                    .iter()
+                    .map(|b| b.end.into())
+                    .map(|e: [f64; 3]| e.map(|c| c * 1e3))
+                    .collect()
+            }
+            None => {
+                let last = nodes[nodes.len() - 1].translation.vector.into();
+                vec![self.clearance_mm(last, &out_mm)]
+            }
+        };
+        for p in &rapids_before {
+            g.push_str(&format!("G0 {}\n", xyz(*p)));
+        }
+        let start = node_mm(0);
+        let at_start = |p: &[f64; 3]| (0..3).all(|i| (p[i] - start[i]).abs() < 5e-5);
+        if !rapids_before.last().is_some_and(at_start) {
+            g.push_str(&format!("G0 {}\n", xyz(start)));
+        }
+        for i in 1..nodes.len() {
+            // Feed of the section ending at this node: the profile's speed in the middle of the section.
+            let sm = 0.5 * (s_nodes[i - 1] + s_nodes[i]);
+            let fm = traj.profile.speed_at(sm) * 60e3;
+            g.push_str(&format!("G1 {} F{:.1}\n", xyz(node_mm(i)), fm.max(1.0)));
+        }
+        for p in &rapids_after {
+            g.push_str(&format!("G0 {}\n", xyz(*p)));
         }
         g.push_str("M30\n");
         let p = self.out.join("corrected.nc");

@@ -290,8 +290,12 @@ pub fn run_inproc_all(
         );
         let initial = wf.initial(&traj)?;
         let comp = wf.compensated(&initial)?;
-        if let Some(fp) = feedrate {
-            wf.optimised(&comp, &fp)?;
+        match feedrate {
+            Some(fp) => {
+                let opt = wf.optimised(&comp, &fp)?;
+                wf.export("optimised", &opt)?;
+            }
+            None => wf.export("compensated", &comp)?,
         }
         wf.summary.clone()
     };
