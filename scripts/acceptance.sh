@@ -20,8 +20,14 @@ def steady(path):
     m = [sum(float(r[f"error_{k}"]) for r in mid) / len(mid) for k in "xyz"]
     return sum(v * v for v in m) ** 0.5
 ss0, ss1 = steady(f"{out}/run_initial.csv"), steady(f"{out}/run_compensated.csv")
+import glob
+its = [ss0] + [steady(p) for p in sorted(glob.glob(f"{out}/run_compensated_[0-9][0-9].csv"))]
+floor = 2e-6  # noise floor of the steady-state measure (dexel discretisation, residual vibration)
+monotone = all(b <= max(a, floor) for a, b in zip(its, its[1:]))
 checks = [
     ("compensation removes >= 85 % of the steady-state error", ss1 <= 0.15 * ss0, f"{ss0*1e6:.1f} -> {ss1*1e6:.1f} um"),
+    ("mirroring converges monotonically on the steady-state error (down to a 2 um floor)", monotone,
+     " -> ".join(f"{v*1e6:.1f}" for v in its) + " um"),
     ("compensated cord error (entry/exit peak) above 50 um", st["compensated"]["cord_error_um"] > 50,
      f'{st["compensated"]["cord_error_um"]:.1f} um'),
     ("feedrate stage lowers the cord error vs compensated", (g["cord_vs_compensated"] or 0) > 0, f'{g["cord_vs_compensated"]}'),

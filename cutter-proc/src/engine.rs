@@ -38,6 +38,24 @@ pub struct CutResult {
     pub removed_volume: f64,
 }
 
+/// Counters of situations outside an engine's model, accumulated since its last reset (all should stay 0).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EngineDiagnostics {
+    /// Times an edge element met material deeper than the swept band inside the tool (dexel engine: a tool
+    /// started or jumped inside the stock); its chip thickness was clamped to the band.
+    pub deep_material_hits: u64,
+    /// Volume removed above the sliced band (m³): material cut without producing any force (raise the sliced
+    /// height).
+    pub unsliced_removed_volume: f64,
+}
+
+impl EngineDiagnostics {
+    /// Whether every counter is 0.
+    pub fn is_clean(&self) -> bool {
+        self.deep_material_hits == 0 && self.unsliced_removed_volume == 0.0
+    }
+}
+
 /// A cutting engine.
 pub trait CutterEngine: Send {
     /// Short name (`"analytic"`, `"dexel"`), for logs.
@@ -46,6 +64,10 @@ pub trait CutterEngine: Send {
     fn reset(&mut self, dt: f64);
     /// Compute the milling wrench for the tool state at t_n (and remove material).
     fn step(&mut self, state: &ToolState) -> Result<CutResult, CutterError>;
+    /// Counters of situations outside the engine's model since the last reset (default: none tracked).
+    fn diagnostics(&self) -> EngineDiagnostics {
+        EngineDiagnostics::default()
+    }
     /// Export the machined workpiece as a binary STL surface (m). Engines without a workpiece model say so.
     fn export_stl(&self, path: &std::path::Path) -> Result<(), CutterError> {
         Err(CutterError::InvalidParameter {

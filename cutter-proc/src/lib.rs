@@ -20,7 +20,7 @@ pub mod tool;
 
 pub use analytic::AnalyticEngine;
 pub use dexel::{DexelEngine, DexelParameters};
-pub use engine::{CutResult, CutterEngine, ToolState};
+pub use engine::{CutResult, CutterEngine, EngineDiagnostics, ToolState};
 pub use error::CutterError;
 pub use mechanistic::{MechanisticModel, WrenchSum};
 pub use stock::StockBox;

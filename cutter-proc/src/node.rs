@@ -13,7 +13,7 @@ use crate::analytic::AnalyticEngine;
 use crate::dexel::{DexelEngine, DexelParameters};
 use crate::stock::StockBox;
 use crate::tool::{CuttingCoefficients, CuttingParameters, Tool};
-use crate::{CutResult, CutterEngine, CutterError, ToolState};
+use crate::{CutResult, CutterEngine, CutterError, EngineDiagnostics, ToolState};
 
 /// Failure of the cutter process.
 #[derive(Debug, thiserror::Error)]
@@ -162,6 +162,7 @@ impl StepLoop for CutterLoop {
         if start.reset != 0 {
             self.engine.reset(start.dt);
         }
+        let before = self.engine.diagnostics();
         for n in 0..start.steps {
             let tcp = ep.recv_tcp(n)?;
             let r = self
@@ -171,6 +172,7 @@ impl StepLoop for CutterLoop {
             let msg = Message::Force(milling_force(ep.header(n, tcp.header.time), &r));
             ep.send_step(&msg, Role::Robot, n, n + 1 == start.steps)?;
         }
+        warn_diagnostics(self.engine.as_ref(), &before, start.steps);
         Ok(start.steps)
     }
 }
@@ -182,7 +184,7 @@ pub fn run_standalone(
     dt: f64,
 ) -> Result<Vec<MillingForce>, NodeError> {
     engine.reset(dt);
-    poses
+    let forces = poses
         .iter()
         .map(|p| {
             let step = p.header.step;
@@ -194,7 +196,53 @@ pub fn run_standalone(
                 &r,
             ))
         })
-        .collect()
+        .collect::<Result<Vec<_>, NodeError>>()?;
+    warn_diagnostics(engine, &EngineDiagnostics::default(), poses.len() as u64);
+    Ok(forces)
+}
+
+/// Log each diagnostic counter of `engine` that grew since `before` over a run of `steps` steps: situations
+/// outside the engine's model whose forces are then unreliable. Deep-material hits are a warning when they are
+/// more than one per 100 steps on average; fewer (isolated edge elements in a vibrating entry, a negligible
+/// share of the millions of element evaluations of a run) are logged at debug level. Any volume removed above
+/// the band is a warning. Returns the counters' growth.
+pub fn warn_diagnostics(
+    engine: &dyn CutterEngine,
+    before: &EngineDiagnostics,
+    steps: u64,
+) -> EngineDiagnostics {
+    let now = engine.diagnostics();
+    let grown = EngineDiagnostics {
+        deep_material_hits: now
+            .deep_material_hits
+            .saturating_sub(before.deep_material_hits),
+        unsliced_removed_volume: (now.unsliced_removed_volume - before.unsliced_removed_volume)
+            .max(0.0),
+    };
+    if grown.deep_material_hits > 0 && grown.deep_material_hits <= steps / 100 {
+        tracing::debug!(
+            engine = engine.name(),
+            deep_material_hits = grown.deep_material_hits,
+            steps,
+            "a few edge elements met material deeper than the swept band (chip thickness clamped)"
+        );
+    } else if grown.deep_material_hits > 0 {
+        tracing::warn!(
+            engine = engine.name(),
+            deep_material_hits = grown.deep_material_hits,
+            "edge elements met material deeper than the swept band (tool started or jumped inside the \
+             stock?): their chip thickness was clamped, the forces there are unreliable"
+        );
+    }
+    if grown.unsliced_removed_volume > 0.0 {
+        tracing::warn!(
+            engine = engine.name(),
+            unsliced_removed_volume_mm3 = grown.unsliced_removed_volume * 1e9,
+            "material was removed above the sliced band without producing force: raise \
+             cutting.sliced_height_mm to the largest axial depth of cut"
+        );
+    }
+    grown
 }
 
 impl ipc_types::process::PeerFailure for NodeError {

@@ -1,6 +1,8 @@
 //! Pins the convergence of the tri-dexel engine with the dexel spacing (issue 4, test g): on the straight
-//! half-immersion up-milling pass, the chip-thickness RMS error against f_z·sin φ and the mean-force error against
-//! the closed form stay small from 0.4 mm down to 0.05 mm, and the coarse grid is not better than the fine one.
+//! half-immersion up-milling pass, the chip-thickness RMS error against f_z·sin φ (over every element that cuts in
+//! either model) and the mean-force error against the closed form decrease from 0.8 mm (coarser than a chip) to
+//! 0.2 mm and meet the (a)/(b) tolerances at 0.4 and 0.2 mm, with the sliced band = ap and 0.5 / 1 mm above the
+//! stock's top face.
 //! `cargo test -p cutter-proc --test dexel_convergence -- --ignored --nocapture` prints the full study
 //! (errors, memory, µs per step in the test profile — informative only, speed is benchmarked in benches/).
 
@@ -11,7 +13,8 @@ use std::time::Instant;
 
 use common::*;
 use cutter_proc::{
-    paper_case, AnalyticEngine, CutterEngine, DexelEngine, DexelParameters, StockBox,
+    paper_case, AnalyticEngine, CutterCase, CutterEngine, CuttingParameters, DexelEngine,
+    DexelParameters, StockBox,
 };
 use nalgebra::Vector3;
 
@@ -29,15 +32,36 @@ struct Row {
 }
 
 fn study(spacing: f64) -> Row {
-    study_with(DexelParameters {
-        spacing,
-        ..Default::default()
-    })
+    study_with(
+        DexelParameters {
+            spacing,
+            ..Default::default()
+        },
+        paper_case().parameters,
+    )
 }
 
-fn study_with(dp: DexelParameters) -> Row {
+/// The pass at `spacing` with the sliced band `sliced` (m) in `slices` slices.
+fn study_sliced(spacing: f64, sliced: f64, slices: usize) -> Row {
+    study_with(
+        DexelParameters {
+            spacing,
+            ..Default::default()
+        },
+        CuttingParameters {
+            sliced_height: sliced,
+            axial_slices: slices,
+            ..paper_case().parameters
+        },
+    )
+}
+
+fn study_with(dp: DexelParameters, parameters: CuttingParameters) -> Row {
     let spacing = dp.spacing;
-    let case = paper_case();
+    let case = CutterCase {
+        parameters,
+        ..paper_case()
+    };
     let lx = 0.016;
     let stock = StockBox::new([0.0, 0.0, -0.004], [lx, 0.008, 0.0]).unwrap();
     let mut dex = DexelEngine::new(
@@ -77,9 +101,10 @@ fn study_with(dp: DexelParameters) -> Row {
             mean += r.force;
             nw += 1;
             for i in 0..2 * ns {
-                let ha = ana.chip_thickness()[i];
-                if ha > 0.0 {
-                    se += (dex.chip_thickness()[i] - ha).powi(2);
+                let (ha, hd) = (ana.chip_thickness()[i], dex.chip_thickness()[i]);
+                // a dexel contact where the analytic engine has none (no material) is an error too
+                if ha > 0.0 || hd > 0.0 {
+                    se += (hd - ha).powi(2);
                     ne += 1;
                 }
             }
@@ -121,18 +146,48 @@ fn print(r: &Row) {
     );
 }
 
-#[test]
-fn coarse_and_default_spacing_errors() {
-    let coarse = study(0.4e-3);
-    let default = study(DexelParameters::default().spacing);
-    print(&coarse);
-    print(&default);
-    for r in [&coarse, &default] {
-        assert!(r.rms < 0.05 && r.force_err < 0.02);
+/// Checks the errors at 0.8, 0.4 and 0.2 mm: they decrease from the coarse grid to the default one (the 0.8 mm
+/// grid is coarser than a chip: f_z = 0.1 mm), and the default grid meets the (a)/(b) tolerances.
+fn check_convergence(rows: &[Row], label: &str) {
+    for r in rows {
+        print!("{label}: ");
+        print(r);
     }
-    // the volume error of a coarse grid is the quantisation of the cut's side face (ae = 5 mm = 12.5 cells)
-    assert!(coarse.vol_err.abs() < 0.05 && default.vol_err.abs() < 0.001);
-    assert!(default.rms <= coarse.rms * 1.05);
+    let [coarse, mid, fine] = rows else {
+        panic!("three spacings expected")
+    };
+    for r in [mid, fine] {
+        assert!(r.rms < 0.05 && r.force_err < 0.02, "{label}: {}", r.spacing);
+    }
+    assert!(fine.rms < 0.25 * coarse.rms, "{label}: chip RMS");
+    assert!(
+        mid.rms < coarse.rms && fine.rms <= 1.05 * mid.rms,
+        "{label}: chip RMS"
+    );
+    assert!(fine.force_err < coarse.force_err, "{label}: force");
+    // the volume error of a coarse grid is the quantisation of the cut's side face (ae = 5 mm = 6.25 / 12.5
+    // cells)
+    assert!(
+        mid.vol_err.abs() < 0.05 && fine.vol_err.abs() < 0.001,
+        "{label}: volume"
+    );
+}
+
+#[test]
+fn errors_decrease_with_the_spacing() {
+    let rows = [0.8e-3, 0.4e-3, DexelParameters::default().spacing].map(study);
+    check_convergence(&rows, "band = ap");
+}
+
+#[test]
+fn errors_decrease_with_the_spacing_with_a_band_above_the_top_face() {
+    // sliced band 0.5 and 1 mm above the stock's top face (slices of 0.125 mm: ap = 16 slices exactly); the
+    // slices above the face lie within one spacing of the top row of the coarse grids too
+    for (h, n) in [(2.5e-3, 20), (3.0e-3, 24)] {
+        let rows =
+            [0.8e-3, 0.4e-3, DexelParameters::default().spacing].map(|s| study_sliced(s, h, n));
+        check_convergence(&rows, &format!("band {} mm", h * 1e3));
+    }
 }
 
 #[test]
@@ -143,9 +198,12 @@ fn spacing_study() {
     }
     for deg in [10.0, 5.0, 2.5, 1.25] {
         println!("max sub-step angle {deg}°:");
-        print(&study_with(DexelParameters {
-            max_substep_angle: f64::to_radians(deg),
-            ..Default::default()
-        }));
+        print(&study_with(
+            DexelParameters {
+                max_substep_angle: f64::to_radians(deg),
+                ..Default::default()
+            },
+            paper_case().parameters,
+        ));
     }
 }

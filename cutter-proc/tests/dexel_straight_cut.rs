@@ -2,7 +2,9 @@
 //! (a) dexel chip thickness vs f_z·sin φ (RMS ≤ 5 % of f_z over the engaged arc), (b) mean forces over a
 //! revolution vs the Altintas closed form (≤ 2 %), (c) chip per tooth ∝ preceding pitch (190/180, 170/180,
 //! within 5 %), (d) removed volume = ae·ap·length (≤ 1 %), (e) zero force before contact and after exit,
-//! force growing through entry — for up- and down-milling; and (b) for a 3-flute straight-fluted (helix 0) tool.
+//! force growing through entry — for up- and down-milling; (b) for a 3-flute straight-fluted (helix 0) tool;
+//! (a)–(e) again with the sliced band reaching 0.5 and 1 mm above the stock's top face (slices there cut
+//! nothing), and the job's band (2.5 mm in 16 slices) against the analytic engine.
 
 mod common;
 
@@ -10,7 +12,8 @@ use std::f64::consts::PI;
 
 use common::*;
 use cutter_proc::{
-    paper_case, AnalyticEngine, CutterEngine, DexelEngine, DexelParameters, StockBox,
+    paper_case, AnalyticEngine, CutterCase, CutterEngine, CuttingParameters, DexelEngine,
+    DexelParameters, StockBox,
 };
 use nalgebra::Vector3;
 
@@ -22,6 +25,7 @@ struct Pass {
     rms_chip: f64,
     hmax: [f64; 2],
     mean_force: Vector3<f64>,
+    mean_analytic: Vector3<f64>,
     closed_form: Vector3<f64>,
     removed_sum: f64,
     removed_grid: f64,
@@ -31,7 +35,15 @@ struct Pass {
 }
 
 fn pass(up: bool, spacing: f64) -> Pass {
-    let case = paper_case();
+    pass_with(up, spacing, paper_case().parameters)
+}
+
+/// The pass with the given cutting parameters (spindle speed, slices, sliced height).
+fn pass_with(up: bool, spacing: f64, parameters: CuttingParameters) -> Pass {
+    let case = CutterCase {
+        parameters,
+        ..paper_case()
+    };
     let (ylo, yhi) = if up { (0.0, 0.008) } else { (-0.008, 0.0) };
     let stock = StockBox::new([0.0, ylo, -0.004], [LX, yhi, 0.0]).unwrap();
     let dp = DexelParameters {
@@ -101,7 +113,9 @@ fn pass(up: bool, spacing: f64) -> Pass {
                 for k in 0..ns {
                     let ha = ana.chip_thickness()[j * ns + k];
                     let hd = dex.chip_thickness()[j * ns + k];
-                    if ha > 0.0 {
+                    // every element that cuts in either model: a dexel contact where there is no
+                    // material (ha = 0) counts as an error of hd
+                    if ha > 0.0 || hd > 0.0 {
                         se += (hd - ha).powi(2);
                         ne += 1;
                     }
@@ -132,6 +146,7 @@ fn pass(up: bool, spacing: f64) -> Pass {
         rms_chip: (se / ne as f64).sqrt(),
         hmax,
         mean_force: mean,
+        mean_analytic: mean_ana,
         closed_form: cf,
         removed_sum,
         removed_grid: v0 - dex.workpiece().volume(2),
@@ -269,4 +284,63 @@ fn straight_fluted_three_flute_tool_mean_matches_closed_form() {
     }
     assert!((hmax / FZ - 1.0).abs() < 0.05);
     assert_eq!(dex.deep_material_hits(), 0);
+}
+
+/// Cutting parameters of the paper's case with the sliced band `sliced` (m) in `slices` slices.
+fn sliced(sliced: f64, slices: usize) -> CuttingParameters {
+    CuttingParameters {
+        sliced_height: sliced,
+        axial_slices: slices,
+        ..paper_case().parameters
+    }
+}
+
+#[test]
+fn sliced_band_above_the_top_face_adds_no_force() {
+    // slices of 0.125 mm as in the paper (ap = 16 slices exactly, so the closed form at ap is the discrete
+    // model's), the band reaching 0.5 and 1 mm above the stock's top face: the slices above it, within one
+    // dexel spacing of the top row, must meet no material
+    for (h, n) in [(2.5e-3, 20), (3.0e-3, 24)] {
+        for up in [true, false] {
+            let p = pass_with(up, DexelParameters::default().spacing, sliced(h, n));
+            check(
+                &p,
+                &format!(
+                    "{} sliced {} mm / {n}",
+                    if up { "up" } else { "down" },
+                    h * 1e3
+                ),
+            );
+        }
+    }
+}
+
+#[test]
+fn shipped_sliced_band_matches_the_analytic_engine() {
+    // the job file's setting (paper-case.toml): 16 slices over 2.5 mm for ap = 2 mm, down-milling on the
+    // stock's y = 0 face. The top face cuts slice 12 (u = 1.95 mm), so both engines engage 13 slices
+    // (2.03 mm): the discrete model, not the closed form at ap, is the reference here (2 % as (b); the
+    // down-milling pass with the band = ap is 1.0 % above it in Fy)
+    let p = pass_with(
+        false,
+        DexelParameters::default().spacing,
+        sliced(2.5e-3, 16),
+    );
+    let f_ref = p.mean_analytic.norm();
+    println!(
+        "shipped: dexel mean F {:.2?} vs analytic engine {:.2?} (closed form at ap {:.2?}); chip RMS {:.3} % f_z",
+        p.mean_force.as_slice(),
+        p.mean_analytic.as_slice(),
+        p.closed_form.as_slice(),
+        100.0 * p.rms_chip / FZ
+    );
+    for i in 0..3 {
+        assert!(
+            (p.mean_force[i] - p.mean_analytic[i]).abs() <= 0.02 * f_ref,
+            "component {i}: {:?} vs {:?}",
+            p.mean_force,
+            p.mean_analytic
+        );
+    }
+    assert!(p.rms_chip <= 0.05 * FZ);
 }

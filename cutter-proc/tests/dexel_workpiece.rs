@@ -1,7 +1,8 @@
 //! Pins the tri-dexel workpiece beyond the straight pass: (f) a sideways offset δ of the path changes the
 //! radial depth and the force as the closed form for the new immersion predicts (including an offset made
 //! mid-pass, as a deflection would), the machined surface (STL) bounds exactly the dexel volume, the engine is
-//! frame-covariant (horizontal tool = the vertical case rotated), and a small tilt is swept consistently.
+//! frame-covariant (horizontal tool = the vertical case rotated), and a tool tilted by 10° leaves the inclined
+//! wall of the tilted cylinder, removes its projected area and cuts like the analytic tilted geometry.
 
 mod common;
 
@@ -200,44 +201,162 @@ fn horizontal_tool_is_the_rotated_vertical_case() {
     assert!((e2.workpiece().volume(0) - e1.workpiece().volume(2)).abs() < 1e-6 * stock.volume());
 }
 
+/// Area of the convex polygon `poly` (y, z vertices, counter-clockwise or not) clipped to the rectangle
+/// [y0, y1] × [z0, z1] (Sutherland–Hodgman, then the shoelace formula).
+fn clipped_area(poly: &[[f64; 2]], y0: f64, y1: f64, z0: f64, z1: f64) -> f64 {
+    let mut pts = poly.to_vec();
+    // half-planes c·p ≥ d as (axis, sign, bound)
+    for (ax, sg, bd) in [(0, 1.0, y0), (0, -1.0, -y1), (1, 1.0, z0), (1, -1.0, -z1)] {
+        let inside = |p: &[f64; 2]| sg * p[ax] >= bd;
+        let mut out = Vec::new();
+        for i in 0..pts.len() {
+            let (p, q) = (pts[i], pts[(i + 1) % pts.len()]);
+            if inside(&p) {
+                out.push(p);
+            }
+            if inside(&p) != inside(&q) {
+                let t = (bd - sg * p[ax]) / (sg * (q[ax] - p[ax]));
+                out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+            }
+        }
+        pts = out;
+    }
+    let n = pts.len();
+    0.5 * (0..n)
+        .map(|i| pts[i][0] * pts[(i + 1) % n][1] - pts[(i + 1) % n][0] * pts[i][1])
+        .sum::<f64>()
+        .abs()
+}
+
 #[test]
-fn small_tilt_is_swept_and_cuts_like_the_straight_tool() {
+fn tilted_tool_leaves_an_inclined_wall_and_cuts_as_the_tilted_geometry() {
+    // half-immersion up-milling (material y ≥ 0) with the tool tilted by γ = 10° about the feed direction x:
+    // tool axis (spindle → tip) â = (0, sin γ, −cos γ). The slices are 0.125 mm over 3 mm (the engaged part of
+    // the tilted tool reaches u = (ap + R sin γ)/cos γ = 2.91 mm above the tip).
+    let gamma = 10f64.to_radians();
     let stock = StockBox::new([0.0, 0.0, -0.004], [0.015, 0.008, 0.0]).unwrap();
+    let c = paper_case();
+    let params = cutter_proc::CuttingParameters {
+        sliced_height: 3e-3,
+        axial_slices: 24,
+        ..c.parameters
+    };
+    let rot = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), gamma) * down();
+    let axis = rot * Vector3::z();
+    assert!((axis - Vector3::new(0.0, gamma.sin(), -gamma.cos())).norm() < 1e-12);
+    let mk = |tilted: bool| {
+        let mut d = DexelEngine::new(
+            c.tool.clone(),
+            c.coefficients,
+            params,
+            stock,
+            DexelParameters::default(),
+        )
+        .unwrap();
+        let mut a = cutter_proc::AnalyticEngine::new(c.tool.clone(), c.coefficients, params, stock)
+            .unwrap();
+        d.reset(1e-4);
+        a.reset(1e-4);
+        (d, a, if tilted { rot } else { down() })
+    };
     let x0 = -0.0052;
-    let n = ((0.008 - x0) / (vf() * 1e-4)) as usize;
-    let mut straight = dexel(stock);
-    let (f0, v0) = run(&mut straight, x0, n, 160, &|_| 0.0);
-    // tool tilted by 0.5° about the feed direction, with a slow tilt oscillation (angular velocity)
-    let mut tilted = dexel(stock);
-    tilted.reset(1e-4);
     let vx = vf();
-    let (mut f1, mut v1) = (Vector3::zeros(), 0.0);
-    for i in 0..n {
-        let t = i as f64 * 1e-4;
-        let ang = 0.5f64.to_radians() * (1.0 + 0.2 * (20.0 * t).sin());
-        let w = 0.5f64.to_radians() * 0.2 * 20.0 * (20.0 * t).cos();
-        let rot = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), ang) * down();
-        let mut st = state(
-            t,
-            Vector3::new(x0 + vx * t, 0.0, -AP),
-            rot,
-            Vector3::new(vx, 0.0, 0.0),
+    let n = ((0.008 - x0) / (vx * 1e-4)) as usize;
+    let window = 160; // 3 revolutions
+    let mut res = Vec::new();
+    for tilted in [false, true] {
+        let (mut dex, mut ana, q) = mk(tilted);
+        let (mut fd, mut fa, mut vol) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+        for i in 0..n {
+            let t = i as f64 * 1e-4;
+            let st = state(
+                t,
+                Vector3::new(x0 + vx * t, 0.0, -AP),
+                q,
+                Vector3::new(vx, 0.0, 0.0),
+            );
+            let rd = dex.step(&st).unwrap();
+            if i >= n - window {
+                fd += rd.force / window as f64;
+                fa += ana.step(&st).unwrap().force / window as f64;
+                vol += rd.removed_volume;
+            }
+        }
+        assert_eq!(dex.deep_material_hits(), 0);
+        res.push((fd, fa, vol, dex));
+    }
+    let (f0, _, _, _) = &res[0];
+    let (f1, fa1, v1, dex) = &res[1];
+    // (i) forces: the analytic engine's tilted element positions and box membership (h = f_z sin φ is exact
+    // for a tilted tool whose axis is perpendicular to the feed) — an independent model of the same geometry;
+    // the tilt changes the force by much more than the tolerance
+    println!(
+        "straight: F {:.2?}; tilted {:.0}°: dexel F {:.2?}, analytic {:.2?}",
+        f0.as_slice(),
+        gamma.to_degrees(),
+        f1.as_slice(),
+        fa1.as_slice()
+    );
+    assert!((f1 - f0).norm() > 0.08 * f0.norm());
+    for i in 0..3 {
+        assert!(
+            (f1[i] - fa1[i]).abs() <= 0.02 * fa1.norm(),
+            "component {i}: {f1:?} vs {fa1:?}"
         );
-        st.angular_velocity = Vector3::new(w, 0.0, 0.0);
-        let r = tilted.step(&st).unwrap();
-        if i >= n - 160 {
-            f1 += r.force / 160.0;
-            v1 += r.removed_volume;
+    }
+    // (ii) removed volume: the tool swept along x removes, per unit length, the material part of its
+    // projection on the (y, z) plane, the 2R × L rectangle along the tilted axis
+    let (r, len) = (c.tool.radius(), c.tool.flute_length);
+    let (a2, n2) = ([gamma.sin(), -gamma.cos()], [gamma.cos(), gamma.sin()]);
+    let corner = |u: f64, sgn: f64| {
+        [
+            -u * a2[0] + sgn * r * n2[0],
+            -AP - u * a2[1] + sgn * r * n2[1],
+        ]
+    };
+    let rect = [
+        corner(0.0, 1.0),
+        corner(len, 1.0),
+        corner(len, -1.0),
+        corner(0.0, -1.0),
+    ];
+    let area = clipped_area(&rect, 0.0, 0.008, -0.004, 0.0);
+    let vol_geo = area * vx * window as f64 * 1e-4;
+    let area_straight = r * AP;
+    println!(
+        "removed {v1:.4e} vs projection {vol_geo:.4e} (area {:.4} mm², untilted {:.4} mm²)",
+        area * 1e6,
+        area_straight * 1e6
+    );
+    assert!((area / area_straight - 1.0).abs() > 0.05);
+    assert!((v1 / vol_geo - 1.0).abs() < 0.01);
+    // (iii) the wall and floor: every x-ray (y, z) behind the tool (x = 2.5 mm, passed by the whole tool) is
+    // empty there exactly when (y, z) lies in that rectangle, i.e. the wall is inclined by γ
+    let w = dex.workpiece();
+    let gx = w.grid(0);
+    let (mut checked, mut wrong) = (0, 0);
+    for i2 in 0..gx.counts[1] {
+        for i1 in 0..gx.counts[0] {
+            let (y, z) = (w.cell_centre(1, i1), w.cell_centre(2, i2));
+            // signed distance to the rectangle's long sides (the end at u = L is far above the stock)
+            let dy = y;
+            let dz = z + AP;
+            let across = (dy * n2[0] + dz * n2[1]).abs() - r;
+            let along = -(dy * a2[0] + dz * a2[1]);
+            let dist = across.max(-along);
+            if dist.abs() < 2e-6 {
+                continue;
+            }
+            checked += 1;
+            let empty = gx.ray(i1, i2).containing(0.0025).is_none();
+            if empty != (dist < 0.0) {
+                wrong += 1;
+            }
         }
     }
-    println!(
-        "straight: F {:.2?}, removed {v0:.4e}; tilted 0.5°: F {:.2?}, removed {v1:.4e}",
-        f0.as_slice(),
-        f1.as_slice()
-    );
-    assert_eq!(tilted.deep_material_hits(), 0);
-    assert!((f1 - f0).norm() < 0.03 * f0.norm());
-    assert!((v1 / v0 - 1.0).abs() < 0.02);
+    println!("{checked} x-rays checked against the tilted projection, {wrong} wrong");
+    assert!(checked > 700);
+    assert_eq!(wrong, 0);
 }
 
 #[test]
@@ -270,4 +389,137 @@ fn unsupported_motions_are_errors_and_air_jumps_are_not() {
     assert!(eng
         .step(&state(5e-4, Vector3::new(-0.01, 0.0, -AP), down(), v))
         .is_err());
+}
+
+#[test]
+fn floor_of_a_previous_pass_between_rows_bounds_the_engagement() {
+    // pass 1 at depth 1.09 mm leaves its floor at z = −1.09 mm, inside the cell [−1.2, −1.0] mm of the rows
+    // along x and y (which keep the row z = −1.1 mm: their floor is the cell boundary −1.0 mm); pass 2 along the
+    // same path at ap = 2 mm then meets material over 0.91 mm only: slices k ≤ 6 (u_k ≤ 0.8125 mm), 7 × 0.125 =
+    // 0.875 mm of the discrete model, slice 7 (z = −1.0625 mm) being above the floor but next to the row −1.1
+    let stock = StockBox::new([0.0, 0.0, -0.004], [0.016, 0.008, 0.0]).unwrap();
+    let mut eng = dexel(stock);
+    eng.reset(1e-4);
+    let vx = vf();
+    let x0 = -0.0052;
+    let x_end = 0.016 + 0.0055;
+    let n1 = ((x_end - x0) / (vx * 1e-4)) as usize;
+    for i in 0..n1 {
+        let t = i as f64 * 1e-4;
+        eng.step(&state(
+            t,
+            Vector3::new(x0 + vx * t, 0.0, -1.09e-3),
+            down(),
+            Vector3::new(vx, 0.0, 0.0),
+        ))
+        .unwrap();
+    }
+    // back through the air to the start (up, across, down: no step crosses the stock), then pass 2
+    let v = Vector3::new(vx, 0.0, 0.0);
+    let mut t1 = n1 as f64 * 1e-4;
+    for p in [
+        Vector3::new(x_end, 0.0, 0.025),
+        Vector3::new(x0, 0.0, 0.025),
+    ] {
+        let r = eng.step(&state(t1, p, down(), v)).unwrap();
+        assert!(!r.in_cut && r.removed_volume == 0.0);
+        t1 += 1e-4;
+    }
+    let n2 = ((0.010 - x0) / (vx * 1e-4)) as usize;
+    let window = 160;
+    let mut f = Vector3::zeros();
+    for i in 0..n2 {
+        let t = t1 + i as f64 * 1e-4;
+        let r = eng
+            .step(&state(
+                t,
+                Vector3::new(x0 + vx * i as f64 * 1e-4, 0.0, -AP),
+                down(),
+                Vector3::new(vx, 0.0, 0.0),
+            ))
+            .unwrap();
+        if i >= n2 - window {
+            f += r.force / window as f64;
+        }
+    }
+    let k = paper_case().coefficients;
+    let (cf, _) = closed_form_mean(
+        &k,
+        0.0,
+        PI / 2.0,
+        7.0 * 0.125e-3,
+        2.0 * FZ,
+        2,
+        R,
+        30f64.to_radians(),
+    );
+    println!(
+        "pass 2 over the floor of pass 1: F {:.2?} vs closed form (7 slices) {:.2?}",
+        f.as_slice(),
+        cf.as_slice()
+    );
+    assert_eq!(eng.deep_material_hits(), 0);
+    for i in 0..3 {
+        assert!(
+            (f[i] - cf[i]).abs() <= 0.02 * cf.norm(),
+            "component {i}: {f:?} vs {cf:?}"
+        );
+    }
+}
+
+#[test]
+fn diagnostics_report_unsliced_cuts_and_a_start_inside_the_stock() {
+    // sliced band 1 mm for ap = 2 mm: about half the material is removed above the band, without force; the
+    // counters reach the binary through `CutterEngine::diagnostics` (warned by `node::warn_diagnostics`)
+    let stock = StockBox::new([0.0, 0.0, -0.004], [0.012, 0.008, 0.0]).unwrap();
+    let c = paper_case();
+    let params = cutter_proc::CuttingParameters {
+        sliced_height: 1e-3,
+        axial_slices: 8,
+        ..c.parameters
+    };
+    let mut eng = DexelEngine::new(
+        c.tool.clone(),
+        c.coefficients,
+        params,
+        stock,
+        DexelParameters::default(),
+    )
+    .unwrap();
+    let x0 = -0.0052;
+    let n = ((0.006 - x0) / (vf() * 1e-4)) as usize;
+    eng.reset(1e-4);
+    let mut removed = 0.0;
+    for i in 0..n {
+        let t = i as f64 * 1e-4;
+        let st = state(
+            t,
+            Vector3::new(x0 + vf() * t, 0.0, -AP),
+            down(),
+            Vector3::new(vf(), 0.0, 0.0),
+        );
+        removed += eng.step(&st).unwrap().removed_volume;
+    }
+    let d = cutter_proc::node::warn_diagnostics(&eng, &Default::default(), 1);
+    println!(
+        "removed {removed:.4e} m³, above the band {:.4e} m³",
+        d.unsliced_removed_volume
+    );
+    assert_eq!(d.deep_material_hits, 0);
+    assert!((d.unsliced_removed_volume / removed - 0.5).abs() < 0.02);
+    assert_eq!(eng.diagnostics(), d);
+    // the tool appearing in the middle of the stock: material across the whole tool, deeper than the band
+    let mut eng = dexel(stock);
+    eng.reset(1e-4);
+    let st = state(
+        0.0,
+        Vector3::new(0.006, 0.004, -AP),
+        down(),
+        Vector3::new(vf(), 0.0, 0.0),
+    );
+    eng.step(&st).unwrap();
+    let d = eng.diagnostics();
+    assert!(d.deep_material_hits > 0 && !d.is_clean(), "{d:?}");
+    eng.reset(1e-4);
+    assert!(eng.diagnostics().is_clean());
 }

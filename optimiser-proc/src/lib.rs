@@ -3,6 +3,7 @@
 //! feedrate (paper §2.2). The transport is a parameter: iceoryx2 between processes or crossbeam in-process.
 
 pub mod cosim;
+pub mod engagement;
 pub mod feedrate;
 pub mod metrics;
 pub mod plan;

@@ -12,7 +12,8 @@ use ipc_types::process::{abort_peers, init_tracing, interrupt_flag, print_error}
 use ipc_types::{exit_code, iox::IoxTransport, CosimError, Endpoint, Role, WaitConfig};
 use optimiser_proc::record::write_file;
 use optimiser_proc::stages::{
-    prepare_trajectory, stages_table, StageError, Summary, Workflow, WorkflowParams,
+    prepare_trajectory, stages_table, window_study_table, StageError, Summary, Workflow,
+    WorkflowParams,
 };
 use optimiser_proc::workflow::prepare;
 use optimiser_proc::Cosim;
@@ -174,6 +175,7 @@ fn real_main(cli: Cli) -> i32 {
             let result = run_stages(&mut cosim, &job_file, &job, &traj, &out, &opts);
             match result {
                 Ok(summary) => {
+                    print!("{}", window_study_table(&summary));
                     print!("{}", stages_table(&summary));
                     println!("results in {}", out.display());
                     match cosim.shutdown() {
@@ -216,21 +218,36 @@ fn run_stages<T: ipc_types::Transport>(
     let (params, quiet, windows) = (opts.params, opts.quiet, &opts.windows);
     let mut fp = opts.feedrate;
     let mut wf = Workflow::new(cosim, job_file, job, out, params);
+    // A bar over the co-simulations, up to the most the stages may run (the mirroring and the Nelder–Mead
+    // search stop earlier when they no longer improve), with one line per co-simulation above it.
+    let per_window = if params.optimise {
+        fp.nelder_mead.max_evaluations * (1 + fp.recompensation_iterations)
+    } else {
+        0
+    };
+    let most =
+        1 + if params.compensate {
+            params.compensation.max_iterations
+        } else {
+            0
+        } + windows.len().max(1) * per_window;
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new_spinner()
+        ProgressBar::new(most as u64)
     };
     bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+        ProgressStyle::with_template("{msg:<42} [{bar:30}] {pos}/{len} co-simulations at most")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.enable_steady_tick(Duration::from_millis(200));
+    let lines = bar.clone();
     wf.on_run = Box::new(move |r| {
+        lines.inc(1);
         if quiet {
             return;
         }
-        eprintln!("{}", format_args!(
+        let line = format!(
             "{:<12} #{:<3} cord {:8.1} µm  accumulated {:10.5} mm²  below threshold {:5.1} %  ({:.1} s)",
             r.stage,
             r.iteration,
@@ -238,7 +255,13 @@ fn run_stages<T: ipc_types::Transport>(
             r.accumulated_error_mm2,
             r.share_below_threshold * 100.0,
             r.wall_s
-        ));
+        );
+        // Not on a terminal the bar draws nothing, and would swallow its lines too.
+        if lines.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            lines.println(line);
+        }
     });
     bar.set_message("initial run");
     let initial = wf.initial(traj)?;
@@ -264,9 +287,7 @@ fn run_stages<T: ipc_types::Transport>(
     if let [_, .., (name, last)] = shown.as_slice() {
         wf.export(name, last)?;
     }
-    let refs: Vec<(&str, &optimiser_proc::stages::Simulated)> =
-        shown.iter().map(|(n, s)| (*n, s)).collect();
-    wf.plot(&refs)?;
+    // (The figures were drawn after each stage.)
     wf.write_summary()?;
     Ok(wf.summary.clone())
 }

@@ -27,6 +27,15 @@
 //! resolves the error profile). The RMS, the share below the threshold and the histogram are taken over the same
 //! stations, so they are shares *of the path length*, as in Fig. 5.
 //!
+//! # Common station range
+//! A run's own cutting interval depends on the run: a compensated path may graze the finished wall after the exit
+//! and so lengthen its interval, adding stations the other runs do not have, and the gains of Table 2 would then
+//! compare sums over different pieces of path. The workflow therefore evaluates every run of a job on the same
+//! s-range — the **nominal engagement** of the job (where the nominal tool meets the initial stock,
+//! `crate::engagement`) — with [`stage_metrics_in`] / [`station_errors_in`]: the stations are the s_k of that range
+//! covered by the run's samples (all samples of the run, in or out of cut, since the error of the path is what is
+//! measured there). The cord error (Eq. 6) stays defined on each run's own cutting interval, as in the paper.
+//!
 //! # Standstill and non-increasing s
 //! The commanded abscissa s(t) may stay constant (dwell, start of a blend) or, in principle, step back. For the
 //! station metrics only the samples that strictly increase the running maximum of s are kept (the first sample that
@@ -300,8 +309,34 @@ pub fn station_errors(
     samples: &[ErrorSample],
     spacing_m: f64,
 ) -> Result<StationErrors, MetricsError> {
+    station_errors_in(samples, spacing_m, None)
+}
+
+/// [`station_errors`] on a given s-range `[s_lo, s_hi]` (m) instead of the run's own cutting interval: the
+/// stations of that range that the run's samples cover (module doc: "Common station range"). `None` = the
+/// cutting interval.
+pub fn station_errors_in(
+    samples: &[ErrorSample],
+    spacing_m: f64,
+    range_m: Option<(f64, f64)>,
+) -> Result<StationErrors, MetricsError> {
     positive("station_spacing_m", spacing_m)?;
-    let (a, b) = cutting_interval(samples).ok_or(MetricsError::NoCuttingInterval)?;
+    let (a, b) = match range_m {
+        None => cutting_interval(samples).ok_or(MetricsError::NoCuttingInterval)?,
+        Some((lo, hi)) => {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(MetricsError::InvalidParameter {
+                    name: "station range",
+                    value: hi - lo,
+                    reason: "must be a finite range s_lo <= s_hi",
+                });
+            }
+            if samples.is_empty() {
+                return Err(MetricsError::NoCuttingInterval);
+            }
+            (0, samples.len() - 1)
+        }
+    };
     check_finite(samples, a, b)?;
 
     // Keep the samples that strictly increase the running maximum of s.
@@ -311,8 +346,11 @@ pub fn station_errors(
             pts.push((x.s, x.error.norm()));
         }
     }
-    let s_lo = pts[0].0;
-    let s_hi = pts[pts.len() - 1].0;
+    let (mut s_lo, mut s_hi) = (pts[0].0, pts[pts.len() - 1].0);
+    if let Some((lo, hi)) = range_m {
+        s_lo = s_lo.max(lo);
+        s_hi = s_hi.min(hi);
+    }
 
     let k_lo = (s_lo / spacing_m - BOUND_REL_TOL).ceil();
     let k_hi = (s_hi / spacing_m + BOUND_REL_TOL).floor();
@@ -463,13 +501,30 @@ pub struct StageMetrics {
     pub t_cut_start_s: f64,
     /// End of cutting t_mf (s).
     pub t_cut_end_s: f64,
+    /// Gains of this stage over the earlier ones (Table 2), filled by the workflow once they exist: for
+    /// `compensated` the `*_vs_initial` pair, for `optimised` all four.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gains: Option<Gains>,
 }
 
 /// Compute the [`StageMetrics`] of a run from its error samples; `cycle_time_s` (s, finite, ≥ 0) is reported as is.
+/// The stations are those of the run's own cutting interval.
 pub fn stage_metrics(
     samples: &[ErrorSample],
     cycle_time_s: f64,
     params: &MetricsParams,
+) -> Result<StageMetrics, MetricsError> {
+    stage_metrics_in(samples, cycle_time_s, params, None)
+}
+
+/// [`stage_metrics`] with the stations of a common s-range `range_m` (m) shared by every run of a job (module doc:
+/// "Common station range"); `None` = the run's own cutting interval. The cord error stays on the run's own
+/// cutting interval (Eq. 6).
+pub fn stage_metrics_in(
+    samples: &[ErrorSample],
+    cycle_time_s: f64,
+    params: &MetricsParams,
+    range_m: Option<(f64, f64)>,
 ) -> Result<StageMetrics, MetricsError> {
     params.validate()?;
     if !(cycle_time_s.is_finite() && cycle_time_s >= 0.0) {
@@ -481,7 +536,7 @@ pub fn stage_metrics(
     }
     let (a, b) = cutting_interval(samples).ok_or(MetricsError::NoCuttingInterval)?;
     let cord = cord_error(samples)?;
-    let st = station_errors(samples, params.station_spacing_m)?;
+    let st = station_errors_in(samples, params.station_spacing_m, range_m)?;
     let histogram = Histogram::from_values(&st.error_m, params.histogram_bin_m)?;
     Ok(StageMetrics {
         cord_error_um: cord.error_m * 1e6,
@@ -493,6 +548,7 @@ pub fn stage_metrics(
         stations: st.len(),
         t_cut_start_s: samples[a].t,
         t_cut_end_s: samples[b].t,
+        gains: None,
     })
 }
 

@@ -112,7 +112,7 @@ pub fn job_trajectory(job: &Job) -> Result<Trajectory, TrajectoryError> {
         .filter_map(|b| b.feed)
         .fold(0.0, f64::max);
     for w in &program.warnings {
-        tracing::debug!("{}:{}: {}", program.file, w.line, w.message);
+        tracing::warn!("{}:{}: G-code: {}", program.file, w.line, w.message);
     }
     let (params, limits) = settings(job, &feed_dir, top_feed);
     let traj = Trajectory::from_program(program, &params, limits)?;

@@ -6,17 +6,22 @@
 //!    error (Eq. 7) stops improving;
 //! 3. `optimised` — feedrate optimisation in troubled areas (see `Workflow::optimised`).
 //!
-//! Re-simulation from checkpoints (designed for, not yet used): every objective evaluation of the feedrate stage
+//! Re-simulation from checkpoints (a design, not implemented): every objective evaluation of the feedrate stage
 //! changes the trajectory only inside the troubled sections and after them, so a run could start from the state
-//! just before the first section instead of from the beginning. The pieces are in place: runs are independent
-//! `RunStart` commands with a `reset` flag (0 = continue from the current state), setpoints carry absolute step
-//! indices and times, and both models keep their whole state in a `Data`-style struct (robot: joint and flexible
-//! DOF state of the generalised-α integrator; cutter: the tri-dexel grids). What remains is a `Snapshot{step}` /
-//! `Restore{id}` pair of control messages that make robot-proc and cutter-proc copy and restore that state, and
-//! `Workflow::simulate` starting the setpoint stream at the checkpoint's step.
+//! just before the first section instead of from the beginning. What exists: runs are independent `RunStart`
+//! commands; the cutter honours their `reset` flag (1 = fresh stock; the robot always restarts at the first
+//! setpoint's equilibrium); each run numbers its steps from 0 with times n·dt; both models keep their whole
+//! state in a `Data`-style struct (robot: joint and flexible DOF state of the generalised-α integrator; cutter:
+//! the tri-dexel grids), so a copy is a state snapshot. What a checkpoint needs on top: a `Snapshot{step}` /
+//! `Restore{id}` pair of control messages that make robot-proc and cutter-proc copy and restore that state, a
+//! `RunStart` field giving the first step index (so that steps and times continue those of the checkpoint), the
+//! robot honouring `reset = 0`, and `Workflow::simulate` starting the setpoint stream at the checkpoint's step
+//! and splicing the records before it from the reference run.
 //!
 //! After every stage the results folder is brought up to date — one CSV per stage run, `summary.json` with
-//! `stages.<name>` metrics and the Table 2 gains, figures — so a later failure keeps what earlier stages wrote.
+//! `stages.<name>` metrics and gains and the Table 2 gains, the figures of the stages so far — so a later
+//! failure keeps what earlier stages wrote. Every run is evaluated on the same stations: the job's nominal
+//! engagement range ([`crate::metrics`], "Common station range").
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -29,7 +34,7 @@ use trajectory::Trajectory;
 use crate::compensation::{mirror, CompensationParams};
 use crate::cosim::Cosim;
 use crate::metrics::{
-    stage_metrics, ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics,
+    stage_metrics_in, ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics,
 };
 use crate::plan::{job_trajectory, plan_from, Plan};
 use crate::reach::check_reachable;
@@ -150,6 +155,8 @@ pub struct Summary {
     pub threshold_um: f64,
     /// Station spacing of the accumulated error (mm).
     pub station_spacing_mm: f64,
+    /// Common s-range of the accumulated-error stations, [s_in, s_out] (mm): the nominal engagement of the job.
+    pub station_range_mm: Option<[f64; 2]>,
     /// Metrics per stage: `initial`, `compensated`, `optimised`.
     pub stages: std::collections::BTreeMap<String, StageMetrics>,
     /// Table 2 gains (fractions), once the stages exist.
@@ -180,6 +187,11 @@ pub struct Workflow<'a, T: Transport> {
     pub params: WorkflowParams,
     /// Summary written after each stage.
     pub summary: Summary,
+    /// Common s-range (m) of the accumulated-error stations of every run: the job's nominal engagement
+    /// (`crate::engagement`), set by [`Self::initial`]; `None` = each run's own cutting interval.
+    pub station_range: Option<(f64, f64)>,
+    /// The stages finished so far, in order (for the figures drawn after each stage).
+    finished: Vec<(String, Simulated)>,
     started: Instant,
     /// Called with a line of progress text after each co-simulation.
     pub on_run: Box<dyn FnMut(&RunLog) + 'a>,
@@ -210,6 +222,7 @@ pub fn prepare_trajectory(job: &Job, src: &JobSource) -> Result<(Trajectory, Pla
     let plan = plan_from(&traj, job.dt())
         .map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
     check_reachable(job, src, &plan, 50)?;
+    crate::engagement::check_stock(job, src, &traj)?;
     Ok((traj, plan))
 }
 
@@ -228,6 +241,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             feed_mm_s: job.feed_rate() * 1e3,
             threshold_um: params.metrics.threshold_m * 1e6,
             station_spacing_mm: params.metrics.station_spacing_m * 1e3,
+            station_range_mm: None,
             stages: Default::default(),
             gains: Gains::default(),
             runs: Vec::new(),
@@ -242,6 +256,8 @@ impl<'a, T: Transport> Workflow<'a, T> {
             out: out.to_path_buf(),
             params,
             summary,
+            station_range: None,
+            finished: Vec::new(),
             started: Instant::now(),
             on_run: Box::new(|_| {}),
         }
@@ -260,12 +276,12 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let wall_s = t0.elapsed().as_secs_f64();
         let recs = records(&plan, &trace);
         let cycle = (plan.setpoints.len().saturating_sub(1)) as f64 * plan.dt;
-        let metrics = stage_metrics(&error_samples(&recs), cycle, &self.params.metrics).map_err(
-            |source| StageError::Metrics {
-                stage: stage.to_string(),
-                source,
-            },
-        )?;
+        let samples = error_samples(&recs);
+        let metrics = stage_metrics_in(&samples, cycle, &self.params.metrics, self.station_range)
+            .map_err(|source| StageError::Metrics {
+            stage: stage.to_string(),
+            source,
+        })?;
         let log = RunLog {
             stage: stage.to_string(),
             iteration,
@@ -285,20 +301,33 @@ impl<'a, T: Transport> Workflow<'a, T> {
         })
     }
 
-    /// Record a finished stage: its CSV, the summary and the figures.
+    /// Record a finished stage: its CSV, the summary (with the gains of every stage so far) and the figures of
+    /// the stages so far — all of it stays on disk if a later stage fails.
     pub fn finish_stage(&mut self, name: &str, sim: &Simulated) -> Result<(), StageError> {
         let csv = self.out.join(format!("run_{name}.csv"));
         write_file(&csv, &run_csv(&sim.records)).map_err(|e| io_err(&csv, e))?;
         self.summary
             .stages
             .insert(name.to_string(), sim.metrics.clone());
-        let st = &self.summary.stages;
-        self.summary.gains = Gains::from_stages(
-            st.get("initial"),
-            st.get("compensated"),
-            st.get("optimised"),
+        let st = &mut self.summary.stages;
+        let (i, c, o) = (
+            st.get("initial").cloned(),
+            st.get("compensated").cloned(),
+            st.get("optimised").cloned(),
         );
-        self.write_summary()
+        self.summary.gains = Gains::from_stages(i.as_ref(), c.as_ref(), o.as_ref());
+        if let Some(m) = st.get_mut("compensated") {
+            m.gains = Some(Gains::from_stages(i.as_ref(), c.as_ref(), None));
+        }
+        if let Some(m) = st.get_mut("optimised") {
+            m.gains = Some(self.summary.gains);
+        }
+        self.finished.retain(|(n, _)| n != name);
+        self.finished.push((name.to_string(), sim.clone()));
+        self.write_summary()?;
+        let refs: Vec<(&str, &Simulated)> =
+            self.finished.iter().map(|(n, s)| (n.as_str(), s)).collect();
+        self.plot(&refs)
     }
 
     /// Write `summary.json`.
@@ -309,8 +338,12 @@ impl<'a, T: Transport> Workflow<'a, T> {
         write_file(&p, &text).map_err(|e| io_err(&p, e))
     }
 
-    /// Stage 1: the trajectory as the CAM gave it.
+    /// Stage 1: the trajectory as the CAM gave it. Fixes the common station range to the nominal engagement
+    /// of `traj` (the tool meeting the initial stock) for this and every later run.
     pub fn initial(&mut self, traj: &Trajectory) -> Result<Simulated, StageError> {
+        self.station_range =
+            crate::engagement::nominal_engagement(self.job, traj).map(|e| (e.s_in, e.s_out));
+        self.summary.station_range_mm = self.station_range.map(|(a, b)| [a * 1e3, b * 1e3]);
         let sim = self.simulate(traj, "initial", 0)?;
         self.finish_stage("initial", &sim)?;
         Ok(sim)
@@ -364,10 +397,16 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let series: Vec<(String, Vec<(f64, f64)>)> = sims
             .iter()
             .map(|(n, s)| {
+                // Over the common station range (the error of the path where the tool meets the stock), else
+                // the in-cut samples.
+                let keep = |r: &StepRecord| match self.station_range {
+                    Some((a, b)) => r.s >= a && r.s <= b,
+                    None => r.in_cut,
+                };
                 let pts = s
                     .records
                     .iter()
-                    .filter(|r| r.in_cut)
+                    .filter(|r| keep(r))
                     .map(|r| (r.s, r.error().norm()))
                     .collect();
                 (n.to_string(), pts)
@@ -403,6 +442,29 @@ impl<'a, T: Transport> Workflow<'a, T> {
         crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?;
         Ok(())
     }
+}
+
+/// Terminal table of the window-size study (one row per moving-average window), empty without a study.
+pub fn window_study_table(s: &Summary) -> String {
+    let Some(rows) = &s.window_study else {
+        return String::new();
+    };
+    let mut t = format!(
+        "{:<12} {:>9} {:>12} {:>18} {:>10} {:>10}\n",
+        "window (ms)", "sections", "cord (µm)", "accumulated (mm²)", "< thr (%)", "cycle (s)"
+    );
+    for r in rows {
+        t.push_str(&format!(
+            "{:<12} {:>9} {:>12.1} {:>18.5} {:>10.1} {:>10.3}\n",
+            r.window_ms,
+            r.sections,
+            r.cord_error_um,
+            r.accumulated_error_mm2,
+            r.share_below_threshold * 100.0,
+            r.cycle_time_s
+        ));
+    }
+    t
 }
 
 /// Terminal table of the stages (paper Table 2 style).
@@ -490,6 +552,10 @@ pub struct FeedrateReport {
     pub evaluations: Vec<(Vec<f64>, f64, f64)>,
     /// Why the optimiser stopped ("no troubled area" when none was above the threshold).
     pub stop: String,
+    /// The evaluation with every level at the nominal feed — the re-compensation of the sections alone, without
+    /// any speed change: (accumulated error mm², cord error µm). The gain of the speed change itself is the
+    /// optimised stage against this baseline.
+    pub at_nominal_feed: Option<(f64, f64)>,
 }
 
 impl<'a, T: Transport> Workflow<'a, T> {
@@ -509,8 +575,12 @@ impl<'a, T: Transport> Workflow<'a, T> {
             message: e.to_string(),
         };
         let avg = crate::feedrate::centred_moving_average(&t, &e, fp.window).map_err(fe)?;
-        // Sections only where the speed is at its plateau (not in the start/stop ramps) and the tool cuts.
-        let (a, b) = crate::compensation::cut_range(recs).unwrap_or((0.0, 0.0));
+        // Sections only where the tool meets the stock: the common station range (nominal engagement), else the
+        // compensated run's cutting range.
+        let (a, b) = self
+            .station_range
+            .or_else(|| crate::compensation::cut_range(recs))
+            .unwrap_or((0.0, 0.0));
         let sections =
             crate::feedrate::troubled_sections(&s, &avg, [a, b], &fp.troubled).map_err(|e| {
                 StageError::Io {
@@ -527,6 +597,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             levels_mm_s: Vec::new(),
             evaluations: Vec::new(),
             stop: String::new(),
+            at_nominal_feed: None,
         };
         if sections.is_empty() {
             report.stop =
@@ -588,7 +659,14 @@ impl<'a, T: Transport> Workflow<'a, T> {
                 })
             }
         };
-        report.levels_mm_s = res.x_best.iter().map(|x| x * 1e3).collect();
+        report.at_nominal_feed = res
+            .log
+            .iter()
+            .find(|ev| ev.x == x0)
+            .map(|ev| (ev.f, ev.extra));
+        // No feasible point at all: the compensated trajectory stays, at the nominal feed.
+        let chosen = if best.is_some() { &res.x_best } else { &x0 };
+        report.levels_mm_s = chosen.iter().map(|x| x * 1e3).collect();
         report.evaluations = res
             .log
             .iter()

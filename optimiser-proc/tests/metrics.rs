@@ -3,8 +3,9 @@
 
 use nalgebra::Vector3;
 use optimiser_proc::metrics::{
-    cord_error, cutting_interval, gain, moving_average_norm, stage_metrics, station_errors,
-    ErrorSample, Gains, Histogram, MetricsError, MetricsParams, StageMetrics,
+    cord_error, cutting_interval, gain, moving_average_norm, stage_metrics, stage_metrics_in,
+    station_errors, station_errors_in, ErrorSample, Gains, Histogram, MetricsError, MetricsParams,
+    StageMetrics,
 };
 
 const UM: f64 = 1e-6;
@@ -398,6 +399,7 @@ fn stage(cord_um: f64, acc_mm2: f64) -> StageMetrics {
         stations: 0,
         t_cut_start_s: 0.0,
         t_cut_end_s: 1.0,
+        gains: None,
     }
 }
 
@@ -483,4 +485,51 @@ fn error_exactly_at_threshold_is_not_below() {
     assert_eq!(m.stations, 11);
     assert_eq!(m.share_below_threshold, 0.0);
     assert_eq!(m.histogram.counts, vec![0, 11]);
+}
+
+#[test]
+fn common_station_range_compares_runs_with_different_cutting_intervals() {
+    // Two runs with the same error profile (triangle over [2, 13] mm, 0 elsewhere); run B also touches the stock
+    // briefly at s = 14 mm (a stray contact after the exit), which stretches its own cutting interval to 14 mm.
+    let a = run(4800, 3.75 * UM, 1e-4, 2.0 * MM, 13.0 * MM, triangle);
+    let b: Vec<ErrorSample> = a
+        .iter()
+        .map(|x| ErrorSample {
+            in_cut: x.in_cut || (x.s - 14.0 * MM).abs() < 2.0 * UM,
+            ..*x
+        })
+        .collect();
+    let p = MetricsParams::default();
+    let (oa, ob) = (
+        stage_metrics(&a, 0.5, &p).unwrap(),
+        stage_metrics(&b, 0.5, &p).unwrap(),
+    );
+    // Own intervals: B has the ten stations of (13, 14] mm more (all at zero error, so the same sum here) ...
+    assert_eq!(ob.stations, oa.stations + 10);
+    // ... and with a shared range both have exactly the stations of [1, 15] mm that their samples cover
+    // (s up to 17.99625 mm): k = 10..=150, 141 stations, and equal sums.
+    let range = Some((1.0 * MM, 15.0 * MM));
+    let (ca, cb) = (
+        stage_metrics_in(&a, 0.5, &p, range).unwrap(),
+        stage_metrics_in(&b, 0.5, &p, range).unwrap(),
+    );
+    assert_eq!((ca.stations, cb.stations), (141, 141));
+    assert_eq!(ca.accumulated_error_mm2, cb.accumulated_error_mm2);
+    // Hand value: the sum of triangle(s_k)² over the stations, stations outside [2, 13] mm adding zero (the
+    // linear interpolation between samples 3.75 µm apart is exact but next to the kinks at 2 and 13 mm).
+    let hand: f64 = (10..=150)
+        .map(|k| triangle(k as f64 * 0.1 * MM).powi(2))
+        .sum::<f64>()
+        * 1e6;
+    assert!(
+        (ca.accumulated_error_mm2 - hand).abs() < 1e-6 * hand,
+        "{} vs {hand}",
+        ca.accumulated_error_mm2
+    );
+    // The cord error stays on each run's own cutting interval (Eq. 6).
+    assert_eq!(ca.cord_error_um, oa.cord_error_um);
+    // A range beyond the samples keeps only the covered stations; an inverted range is an error.
+    let st = station_errors_in(&a, 0.1 * MM, Some((17.0 * MM, 30.0 * MM))).unwrap();
+    assert_eq!(st.len(), 10, "17.0 ..= 17.9 mm");
+    assert!(station_errors_in(&a, 0.1 * MM, Some((5.0 * MM, 4.0 * MM))).is_err());
 }

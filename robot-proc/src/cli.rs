@@ -59,9 +59,9 @@ pub enum Command {
         #[arg(long, value_name = "PATH")]
         model_file: Option<PathBuf>,
     },
-    /// Analyse the flexible model at a joint configuration (default: the job's reference configuration): TCP
-    /// pose, 6×6 Cartesian stiffness and compliance, natural frequencies and damping ratios with the dominant
-    /// DOF of each mode, static deflection under a TCP wrench, mass matrix.
+    /// Analyse the flexible model at a joint configuration or a TCP pose (default: the job's reference
+    /// configuration): TCP pose, 6×6 Cartesian stiffness and compliance, natural frequencies and damping ratios
+    /// with the dominant DOF of each mode, static deflection under a TCP wrench, mass matrix.
     Analyse {
         /// Job file (TOML): robot placement and tool offset.
         #[arg(long)]
@@ -76,9 +76,36 @@ pub enum Command {
         /// Joint configuration (deg), six comma-separated values.
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         q_deg: Option<Vec<f64>>,
+        /// TCP position (mm, world) of the undeformed chain, i.e. the commanded pose: x,y,z. The joints are the
+        /// inverse kinematics nearest the job's reference configuration; the analysed (actual) TCP then differs
+        /// from it by the gravity sag. Unreachable pose → exit 2 naming it.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            conflicts_with = "q_deg",
+            value_name = "X,Y,Z"
+        )]
+        tcp_mm: Option<Vec<f64>>,
+        /// TCP orientation (deg, world) with --tcp-mm: roll,pitch,yaw, R = Rz(yaw)·Ry(pitch)·Rx(roll) (the
+        /// convention of the job's robot.base_rpy_deg). Default: the TCP orientation of the undeformed chain at
+        /// the job's reference configuration.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            requires = "tcp_mm",
+            conflicts_with = "q_deg",
+            value_name = "R,P,Y"
+        )]
+        tcp_rpy_deg: Option<Vec<f64>>,
         /// TCP force (N, world) for the static deflection: fx,fy,fz.
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         force_n: Option<Vec<f64>>,
+        /// TCP moment (N·m, world, about the TCP point) for the static deflection: mx,my,mz (zero if omitted;
+        /// with or without --force-n).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        moment_nm: Option<Vec<f64>>,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,

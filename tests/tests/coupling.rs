@@ -94,7 +94,10 @@ fn a_b_three_processes_end_to_end_and_bit_identical_to_inproc() {
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
     assert!(rows.iter().map(|r| r[fy].abs()).fold(0.0, f64::max) > 50.0);
-    assert!(rows.iter().filter(|r| r[cut] == 1.0).count() > 1000);
+    // A tooth engages at ≈ 990 of the steps (the analytic engine on the same job: 989; two flutes at half
+    // immersion cut ≈ 57 % of a revolution, and the 10 mm tool overlaps the 6 mm block only partly).
+    let engaged = rows.iter().filter(|r| r[cut] == 1.0).count();
+    assert!((900..1100).contains(&engaged), "{engaged} steps in cut");
     let removed: f64 = rows.iter().map(|r| r[vol]).sum();
     assert!(
         (removed * 1e9 - 60.0).abs() < 3.0,

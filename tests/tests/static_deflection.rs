@@ -24,10 +24,13 @@ fn json_number_array(text: &str, key: &str) -> Vec<f64> {
 #[test]
 fn constant_force_through_the_coupling_matches_the_analysed_deflection() {
     let dir = scratch("static");
-    // The case pose, a 0.6 mm path at f_z = 0.001 mm (0.375 mm/s): 1.6 s nearly at rest.
+    // The case pose, a 0.6 mm path at f_z = 0.001 mm (0.375 mm/s): 1.6 s nearly at rest. The stock moves under
+    // the pass (a job must meet its stock; the test-double cutter ignores it).
     let text = std::fs::read_to_string(job("tests/jobs/short.toml")).unwrap();
     let text = text
         .replace("feed_per_tooth_mm = 0.1", "feed_per_tooth_mm = 0.001")
+        .replace("min_mm = [1457.44,", "min_mm = [1484.44,")
+        .replace("max_mm = [1463.44,", "max_mm = [1490.44,")
         .replace(
             "start_mm = [1450.44, 0.0, 304.07]",
             "start_mm = [1487.44, 0.0, 304.07]",

@@ -23,10 +23,18 @@
 //! tool axis, of the material met by the element along a dexel ray, and r_B its distance to the tool axis: the
 //! radial depth of material between the previous tooth's surface and the element's circle. The ray grid used is
 //! the perpendicular grid most aligned with the element's radial direction e_r (dexel boundaries are exact
-//! along their ray); the row is the one nearest the element's height; B is found on the two rays that bracket the
-//! element across the row; the element cuts when the nearer of the two meets material (a stock face between two
-//! rays then sits on their mid-line, the cell boundary), h is interpolated linearly in angle to the element's
-//! angle θ, and h below `min_chip_thickness` counts as no contact. Errors: the
+//! along their ray); the row is the one nearest the element's height whose point next to the element is above
+//! the tip plane (a tilted tip plane crosses the rows); B is found on the two rays that bracket the element
+//! across the row, each used only where its edge point lies on the fluted part; the element cuts when the nearer
+//! of the two meets material (a stock face between two rays then sits on their mid-line, the cell boundary), h is
+//! interpolated linearly in angle to the element's angle θ, and h below `min_chip_thickness` counts as no
+//! contact. The row lies up to one spacing from the element's height and represents a whole cell across it, so
+//! the material it shows must also exist *at the element's height*: that is read on the third grid, the rays
+//! along the tool axis (exact along it), on the column that crosses the ray at the cell centre next to the edge
+//! point inside that material, just outside the tool where possible (the uncut material, not the chip).
+//! Slices above the stock's top face, or above the floor of a previous pass lying inside a cell, therefore do
+//! not cut (without it an element up to one spacing above the top face read the top row: +8.8 % on the mean
+//! force with the job's 2.5 mm sliced band). Errors: the
 //! along-ray position is exact (f32, 7 nm), the interpolation error is O((s/R)²·f_z) (2·10⁻⁴ f_z at s = 0.2 mm),
 //! the swept-surface error above, and near a face of the stock the h step is smeared over one ray spacing.
 //! The dexel value is the radial distance between two circles, i.e. f_z·sin φ + f_z²·cos²φ / (2R) + …: the
@@ -50,7 +58,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::analytic::check_state;
-use crate::engine::{CutResult, CutterEngine, ToolState};
+use crate::engine::{CutResult, CutterEngine, EngineDiagnostics, ToolState};
 use crate::error::CutterError;
 use crate::mechanistic::{MechanisticModel, WrenchSum};
 use crate::stock::StockBox;
@@ -60,6 +68,8 @@ use super::grid::TriDexel;
 
 /// Largest number of removal sub-steps per step.
 pub const MAX_SUBSTEPS: usize = 256;
+/// Tolerance on heights above the tip (m): a row through the tip plane itself is not on the fluted part.
+const U_EPS: f64 = 1e-9;
 const MAX_TILT_COS: f64 = 0.939_692_620_785_908_4; // cos 20°
 
 /// Parameters of the tri-dexel engine.
@@ -68,10 +78,10 @@ const MAX_TILT_COS: f64 = 0.939_692_620_785_908_4; // cos 20°
 pub struct DexelParameters {
     /// Nominal dexel spacing (m), the same on the three axes (adjusted per axis to tile the stock exactly).
     /// Default 0.2e-3 (0.2 mm). Study (`tests/dexel_convergence.rs`, paper's case, straight half-immersion pass):
-    /// chip RMS error vs f_z·sin φ 0.99 / 0.90 / 0.90 / 0.94 % of f_z and mean-force error 0.42 / 0.35 / 0.47 /
-    /// 0.72 % at 0.4 / 0.2 / 0.1 / 0.05 mm (the residual is the time step, not the spacing; 0.8 mm: 8.9 %), removed
-    /// volume exact once the cut's faces fall on cell boundaries; memory 32 bytes per ray (6.4 MB for a
-    /// 100 × 50 × 20 mm stock at 0.2 mm, ×4 per halving of the spacing).
+    /// chip RMS error vs f_z·sin φ 8.9 / 1.01 / 0.90 / 0.90 / 0.86 % of f_z and mean-force error 4.5 / 0.42 /
+    /// 0.35 / 0.47 / 0.66 % at 0.8 / 0.4 / 0.2 / 0.1 / 0.05 mm (below 0.4 mm the residual is the time step, not
+    /// the spacing), removed volume exact once the cut's faces fall on cell boundaries; memory 32 bytes per ray
+    /// (4.3 MB for the case's 60 × 50 × 22 mm stock at 0.2 mm, ×4 per halving of the spacing).
     pub spacing: f64,
     /// Largest spindle rotation per removal sub-step (rad). Default 10° (1 sub-step at 11 250 rpm, dt = 1e-4 s,
     /// i.e. 6.75° per step: chip RMS error 0.9 % of f_z; 2.5° → 3 sub-steps, 0.56 %, about twice the time).
@@ -222,6 +232,49 @@ fn sector_extent(xc: f64, yc: f64, psi0: f64, psi1: f64, r0: f64, r1: f64) -> (f
     (lo, hi)
 }
 
+/// Whether the material interval `iv` = [a, b] met at `s_c` on ray (row, `ip`) of the perpendicular grid `g`
+/// also exists at height `height` (coordinate along the tool's axis `g_axis` from the stock's lower face): it is
+/// read on the column of the parallel grid (rays along `g_axis`, exact along it) that crosses ray `ip` at the
+/// first cell centre past `s_c` away from the tool axis (`sigma` = direction of e_r along the ray), i.e. in the
+/// uncut material just outside the tool, or else at the last one before `s_c` (in the chip), whichever lies in
+/// [a, b]. When neither does (a sliver narrower than a cell) the row is trusted.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn material_at_height(
+    d: &TriDexel,
+    g: usize,
+    g_axis: usize,
+    ip: usize,
+    [a, b]: [f32; 2],
+    s_c: f64,
+    sigma: f64,
+    height: f64,
+) -> bool {
+    let sp = d.spacing()[g];
+    let n = d.counts()[g] as i64;
+    let (a, b) = (f64::from(a), f64::from(b));
+    let kf = s_c / sp - 0.5;
+    let (k_out, k_in) = if sigma > 0.0 {
+        (kf.ceil() as i64, kf.ceil() as i64 - 1)
+    } else {
+        (kf.floor() as i64, kf.floor() as i64 + 1)
+    };
+    let ok = |k: i64| {
+        let c = (k as f64 + 0.5) * sp;
+        (0..n).contains(&k) && a <= c && c <= b
+    };
+    let Some(k) = [k_out, k_in].into_iter().find(|&k| ok(k)) else {
+        return true;
+    };
+    let col = d.grid(g_axis);
+    let (i1, i2) = if col.transverse[0] == g {
+        (k as usize, ip)
+    } else {
+        (ip, k as usize)
+    };
+    col.ray(i1, i2).containing(height as f32).is_some()
+}
+
 /// Tri-dexel cutting engine.
 #[derive(Debug, Clone)]
 pub struct DexelEngine {
@@ -352,7 +405,8 @@ impl DexelEngine {
                 self.chips[idx] = 0.0;
                 let (st, ct) = theta.sin_cos();
                 let e_r = ct * f.xt + st * f.yt;
-                let p = f.tip - m.slice_height(k) * f.axis + radius * e_r;
+                let u_k = m.slice_height(k);
+                let p = f.tip - u_k * f.axis + radius * e_r;
                 // perpendicular grid most aligned with e_r
                 let g = (0..3)
                     .filter(|&a| a != g_axis)
@@ -368,8 +422,10 @@ impl DexelEngine {
                         continue;
                     }
                     let c = nmin[g_axis] + (cand + 0.5) * sp[g_axis];
-                    let u = (f.tip[g_axis] - c) / f.axis[g_axis];
-                    if u > 0.0
+                    // height above the tip of the row's point next to the element (not of the axis point:
+                    // a tilted tip plane crosses the rows)
+                    let u = u_k - (c - p[g_axis]) * f.axis[g_axis];
+                    if u > U_EPS
                         && u <= len
                         && row.is_none_or(|(_, _, dist): (usize, f64, f64)| {
                             (c - p[g_axis]).abs() < dist
@@ -401,6 +457,12 @@ impl DexelEngine {
                         continue;
                     };
                     let s_c = if sigma > 0.0 { s1 } else { s0 };
+                    // the ray's edge point must lie on the fluted part: below a tilted tip plane the
+                    // material is the floor, not a chip
+                    let u_c = -(d0 + s_c * e).dot(&f.axis);
+                    if !(-U_EPS..=len).contains(&u_c) {
+                        continue;
+                    }
                     let pt = |s: f64| {
                         let q = d0 + s * e;
                         let rho = q - q.dot(&f.axis) * f.axis;
@@ -418,7 +480,22 @@ impl DexelEngine {
                     let hit = match ray {
                         Some(ray) if (0.0..=ext[g]).contains(&s_c) => ray.containing(s_c as f32),
                         _ => None,
-                    };
+                    }
+                    .filter(|&iv| {
+                        // the row lies up to a spacing from the element's height: the material it shows
+                        // must also exist at that height, which the grid along the tool axis knows exactly
+                        let ip = ipf as usize;
+                        material_at_height(
+                            d,
+                            g,
+                            g_axis,
+                            ip,
+                            iv,
+                            s_c,
+                            sigma,
+                            p[g_axis] - nmin[g_axis],
+                        )
+                    });
                     let (h, psi) = if let Some([a, b]) = hit {
                         // start of that material on the side of the axis; past the chord's middle = deep
                         let s_mid = 0.5 * (s0 + s1);
@@ -687,6 +764,13 @@ impl CutterEngine for DexelEngine {
 
     fn export_stl(&self, path: &std::path::Path) -> Result<(), CutterError> {
         self.workpiece().write_stl(path)
+    }
+
+    fn diagnostics(&self) -> EngineDiagnostics {
+        EngineDiagnostics {
+            deep_material_hits: self.deep_hits,
+            unsliced_removed_volume: self.unsliced,
+        }
     }
 
     fn reset(&mut self, dt: f64) {

@@ -81,6 +81,14 @@ pub enum TrajectoryError {
         /// Why (required vs available length, limits...).
         message: String,
     },
+    /// Internal inconsistency of a speed profile: its transitions do not chain (one does not start at the
+    /// abscissa or the speed the profile has reached, or the last does not end at rest at the path length).
+    /// A bug, never an input error; reported instead of a silent jump of the speed.
+    #[error("inconsistent speed profile: {message}")]
+    ProfileInconsistent {
+        /// Which transition, where, and the speeds that disagree.
+        message: String,
+    },
 }
 
 /// Result alias of the crate.

@@ -32,7 +32,11 @@
 //! interval crosses any existing transition (the start/stop ramps or another overlay's blends) is an
 //! [`TrajectoryError::OverlayOverlap`]; an overlay lying entirely on another overlay's level plateau is
 //! allowed (nesting: it blends from and back to that level). A section too short for its two blends is
-//! [`TrajectoryError::OverlayInfeasible`]. The path is never touched: overlays only change s(t).
+//! [`TrajectoryError::OverlayInfeasible`]. The path is never touched: overlays only change s(t). Replacing or
+//! clearing overlays starts again from the BASE transitions (every programmed feed change kept).
+//!
+//! Integration chains the transitions: each must start at the abscissa and speed reached so far (round-off
+//! only); otherwise [`TrajectoryError::ProfileInconsistent`], never a reset of ṡ (a jump in the setpoints).
 
 use serde::{Deserialize, Serialize};
 
@@ -245,6 +249,93 @@ pub struct SpeedProfile {
 /// Relative tolerance on abscissae when checking contacts between transitions (m).
 const S_TOL: f64 = 1e-12;
 
+/// Relative tolerance (of v_max, resp. a_max) on the speed and acceleration where transitions chain.
+const V_TOL: f64 = 1e-9;
+
+/// Integrates Eq. 5 piece by piece over `transitions` (sorted, non-overlapping, from rest at s = 0 to rest at
+/// s = `length`), constant speed on the plateaus between them; fills `segs` (cleared first) and returns the
+/// duration (s). The transitions must CHAIN: each starts at the abscissa and the speed the integration has
+/// reached (within round-off). Anything else is a [`TrajectoryError::ProfileInconsistent`]: the speed is never
+/// reset to a transition's `v_from`, which would be a jump of ṡ (unbounded s̈) in the setpoints.
+fn integrate(
+    transitions: &[Transition],
+    lim: &ProfileLimits,
+    length: f64,
+    segs: &mut Vec<JerkSegment>,
+) -> Result<f64> {
+    let s_tol = S_TOL * length.max(1.0);
+    let v_tol = V_TOL * lim.v_max;
+    let inconsistent = |message: String| TrajectoryError::ProfileInconsistent { message };
+    segs.clear();
+    let mut state = ProfileState::default();
+    let mut t = 0.0;
+    let push =
+        |segs: &mut Vec<JerkSegment>, state: &mut ProfileState, t: &mut f64, jerk: f64, d: f64| {
+            if d <= 0.0 {
+                return;
+            }
+            let seg = JerkSegment {
+                t0: *t,
+                duration: d,
+                s0: state.s,
+                v0: state.s_dot,
+                a0: state.s_ddot,
+                jerk,
+            };
+            *state = seg.state(d);
+            *t += d;
+            segs.push(seg);
+        };
+    for (k, tr) in transitions.iter().enumerate() {
+        if (tr.v_from - state.s_dot).abs() > v_tol {
+            return Err(inconsistent(format!(
+                "transition {k} ({} → {} m/s on [{:.9e}, {:.9e}] m) starts from {} m/s but the speed there is \
+                 {} m/s",
+                tr.v_from, tr.v_to, tr.s_start, tr.s_end, tr.v_from, state.s_dot
+            )));
+        }
+        let gap = tr.s_start - state.s;
+        if gap < -s_tol || (gap > s_tol && state.s_dot <= 0.0) {
+            return Err(inconsistent(format!(
+                "transition {k} ({} → {} m/s) starts at s = {:.9e} m, the previous one ends at {:.9e} m at \
+                 {} m/s",
+                tr.v_from, tr.v_to, tr.s_start, state.s, state.s_dot
+            )));
+        }
+        if gap > 0.0 && state.s_dot > 0.0 {
+            let d = gap / state.s_dot;
+            push(segs, &mut state, &mut t, 0.0, d);
+        }
+        let b = blend(tr.v_from, tr.v_to, lim);
+        let sign = if tr.v_to > tr.v_from { 1.0 } else { -1.0 };
+        // The speed matches within round-off (checked above); take the exact level.
+        state.s_dot = tr.v_from;
+        push(segs, &mut state, &mut t, sign * lim.j_max, b.t_j);
+        push(segs, &mut state, &mut t, 0.0, b.t_a);
+        push(segs, &mut state, &mut t, -sign * lim.j_max, b.t_j);
+        if (state.s_dot - tr.v_to).abs() > v_tol
+            || state.s_ddot.abs() > V_TOL * lim.a_max
+            || (state.s - tr.s_end).abs() > s_tol
+        {
+            return Err(inconsistent(format!(
+                "transition {k} ({} → {} m/s on [{:.9e}, {:.9e}] m) integrates to {} m/s, {} m/s² at \
+                 s = {:.9e} m",
+                tr.v_from, tr.v_to, tr.s_start, tr.s_end, state.s_dot, state.s_ddot, state.s
+            )));
+        }
+        // Snap the end of the blend to its exact level (removes round-off of ~1e-17 m/s).
+        state.s_dot = tr.v_to;
+        state.s_ddot = 0.0;
+    }
+    if state.s_dot != 0.0 || (state.s - length).abs() > s_tol {
+        return Err(inconsistent(format!(
+            "the transitions end at s = {:.9e} m at {} m/s, not at rest at the path length {length} m",
+            state.s, state.s_dot
+        )));
+    }
+    Ok(t)
+}
+
 impl SpeedProfile {
     /// Rest → `feed` → rest over a path of `length` (m), `feed` in (0, v_max] (m/s). Short paths lower the
     /// plateau (module doc); [`SpeedProfile::plateau`] tells the level reached.
@@ -304,7 +395,7 @@ impl SpeedProfile {
             segments: Vec::new(),
             duration: 0.0,
         };
-        p.rebuild();
+        p.rebuild()?;
         Ok(p)
     }
 
@@ -422,7 +513,7 @@ impl SpeedProfile {
             segments: Vec::new(),
             duration: 0.0,
         };
-        p.rebuild();
+        p.rebuild()?;
         Ok(p)
     }
 
@@ -448,10 +539,11 @@ impl SpeedProfile {
         self.with_replaced_overlays(&overlays)
     }
 
-    /// The same base profile (feeds, limits) with `overlays` instead of the current ones.
+    /// The same base profile (every programmed feed change, limits) with `overlays` instead of the current
+    /// ones; `&[]` gives the base profile exactly.
     pub fn with_replaced_overlays(&self, overlays: &[Overlay]) -> Result<Self> {
         let mut p = self.clone();
-        p.clear_overlays();
+        p.clear_overlays()?;
         for o in overlays {
             p.add_overlay(*o)?;
         }
@@ -514,6 +606,7 @@ impl SpeedProfile {
                 s1 - s0
             )));
         }
+        let mut transitions = self.transitions.clone();
         if level != v_c {
             let a = Transition {
                 s_start: s0,
@@ -527,12 +620,16 @@ impl SpeedProfile {
                 v_from: level,
                 v_to: v_c,
             };
-            let k = self.transitions.partition_point(|t| t.s_start <= s0);
-            self.transitions.insert(k, b);
-            self.transitions.insert(k, a);
+            let k = transitions.partition_point(|t| t.s_start <= s0);
+            transitions.insert(k, b);
+            transitions.insert(k, a);
         }
+        let mut segments = Vec::with_capacity(4 * transitions.len());
+        let duration = integrate(&transitions, &self.limits, self.length, &mut segments)?;
+        self.transitions = transitions;
+        self.segments = segments;
+        self.duration = duration;
         self.overlays.push(overlay);
-        self.rebuild();
         Ok(())
     }
 
@@ -576,60 +673,31 @@ impl SpeedProfile {
         near
     }
 
-    /// Removes every overlay (back to the base profile).
-    pub fn clear_overlays(&mut self) {
-        self.transitions
-            .retain(|t| t.v_from == 0.0 || t.v_to == 0.0);
+    /// Removes every overlay: the transitions become the base ones again (start/stop ramps AND every
+    /// programmed feed change of [`SpeedProfile::from_feed_spans`]), so the profile equals the freshly built
+    /// base. Err only on an internal inconsistency ([`TrajectoryError::ProfileInconsistent`]), never for a
+    /// profile built by this crate's constructors.
+    pub fn clear_overlays(&mut self) -> Result<()> {
+        let mut segments = Vec::with_capacity(4 * self.base_transitions.len());
+        let duration = integrate(
+            &self.base_transitions,
+            &self.limits,
+            self.length,
+            &mut segments,
+        )?;
+        self.transitions.clone_from(&self.base_transitions);
+        self.segments = segments;
+        self.duration = duration;
         self.overlays.clear();
-        self.rebuild();
+        Ok(())
     }
 
-    /// Integrates Eq. 5 piece by piece from the transitions.
-    fn rebuild(&mut self) {
-        let lim = self.limits;
-        let mut segs: Vec<JerkSegment> = Vec::with_capacity(4 * self.transitions.len());
-        let mut state = ProfileState::default();
-        let mut t = 0.0;
-        let push = |segs: &mut Vec<JerkSegment>,
-                    state: &mut ProfileState,
-                    t: &mut f64,
-                    jerk: f64,
-                    d: f64| {
-            if d <= 0.0 {
-                return;
-            }
-            let seg = JerkSegment {
-                t0: *t,
-                duration: d,
-                s0: state.s,
-                v0: state.s_dot,
-                a0: state.s_ddot,
-                jerk,
-            };
-            *state = seg.state(d);
-            *t += d;
-            segs.push(seg);
-        };
-        for tr in &self.transitions {
-            let gap = tr.s_start - state.s;
-            if gap > 0.0 && state.s_dot > 0.0 {
-                state.s_ddot = 0.0;
-                let d = gap / state.s_dot;
-                push(&mut segs, &mut state, &mut t, 0.0, d);
-            }
-            let b = blend(tr.v_from, tr.v_to, &lim);
-            let sign = if tr.v_to > tr.v_from { 1.0 } else { -1.0 };
-            state.s_dot = tr.v_from;
-            state.s_ddot = 0.0;
-            push(&mut segs, &mut state, &mut t, sign * lim.j_max, b.t_j);
-            push(&mut segs, &mut state, &mut t, 0.0, b.t_a);
-            push(&mut segs, &mut state, &mut t, -sign * lim.j_max, b.t_j);
-            // Snap the end of the blend to its exact level (removes round-off of ~1e-17 m/s).
-            state.s_dot = tr.v_to;
-            state.s_ddot = 0.0;
-        }
-        self.segments = segs;
-        self.duration = t;
+    /// Integrates Eq. 5 from the current transitions into the segments and the duration.
+    fn rebuild(&mut self) -> Result<()> {
+        let mut segments = Vec::with_capacity(4 * self.transitions.len());
+        self.duration = integrate(&self.transitions, &self.limits, self.length, &mut segments)?;
+        self.segments = segments;
+        Ok(())
     }
 
     /// Limits of the profile.
@@ -746,5 +814,48 @@ impl SpeedProfile {
     /// Path speed ṡ (m/s) when the profile passes abscissa s.
     pub fn speed_at(&self, s: f64) -> f64 {
         self.eval(self.time_at(s)).s_dot
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ramp(s_start: f64, v_from: f64, v_to: f64, lim: &ProfileLimits) -> Transition {
+        Transition {
+            s_start,
+            s_end: s_start + blend_distance(v_from, v_to, lim),
+            v_from,
+            v_to,
+        }
+    }
+
+    /// Transitions that do not chain are reported, never integrated with a reset (jump) of the speed.
+    #[test]
+    fn integrate_rejects_transitions_that_do_not_chain() {
+        let lim = ProfileLimits::default();
+        let (len, v1, v2) = (0.15, 0.010, 0.0375);
+        let up = ramp(0.0, 0.0, v1, &lim);
+        let stop_from = |v: f64| ramp(len - blend_distance(v, 0.0, &lim), v, 0.0, &lim);
+        let mut segs = Vec::new();
+        // Consistent chain: rest → v1 → v2 → rest.
+        let good = [up, ramp(0.05, v1, v2, &lim), stop_from(v2)];
+        let t = integrate(&good, &lim, len, &mut segs).unwrap();
+        assert!(t > 0.0 && !segs.is_empty());
+        // The bug pattern: the feed change v1 → v2 dropped, the stop still starting from v2.
+        let skipped = [up, stop_from(v2)];
+        match integrate(&skipped, &lim, len, &mut segs) {
+            Err(TrajectoryError::ProfileInconsistent { message }) => {
+                assert!(message.contains("transition 1"), "{message}")
+            }
+            other => panic!("expected an inconsistency, got {other:?}"),
+        }
+        // Overlapping transitions, a gap at rest, not ending at the path length.
+        let overlapping = [up, ramp(0.5 * up.s_end, v1, v2, &lim), stop_from(v2)];
+        assert!(integrate(&overlapping, &lim, len, &mut segs).is_err());
+        let at_rest = [ramp(0.01, 0.0, v2, &lim), stop_from(v2)];
+        assert!(integrate(&at_rest, &lim, len, &mut segs).is_err());
+        assert!(integrate(&good, &lim, 0.9 * len, &mut segs).is_err());
+        assert!(integrate(&[], &lim, len, &mut segs).is_err());
     }
 }

@@ -177,7 +177,9 @@ impl Trajectory {
         Ok(Self { path, profile })
     }
 
-    /// Replaces the overlays of the profile (base feeds and limits kept). On error nothing changes.
+    /// Replaces the overlays of the profile ([`SpeedProfile::with_replaced_overlays`]): the base profile, with
+    /// every programmed feed change, and the limits are kept; `&[]` gives back the base profile exactly. On
+    /// error nothing changes.
     pub fn set_overlays(&mut self, overlays: &[Overlay]) -> Result<()> {
         self.profile = self.profile.with_replaced_overlays(overlays)?;
         Ok(())

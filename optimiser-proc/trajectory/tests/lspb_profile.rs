@@ -1,7 +1,9 @@
 //! Pins the jerk-limited LSPB profile (Eq. 5): blend times and distances against the closed-form double-S
 //! formulas, v/a/j limits and acceleration continuity on densely sampled states, monotone s reaching the path
 //! length at rest, the lowered plateau of short paths, time_at ∘ eval = identity, and overlays (inside and
-//! outside placement) that change the speed only on their section, plus the overlap / infeasibility errors.
+//! outside placement) that change the speed only on their section, plus the overlap / infeasibility errors;
+//! on a base with several programmed feeds, replacing / clearing overlays keeps every feed change (the speed
+//! outside the overlays is the base one, clearing restores the base bit for bit, limits hold).
 
 use trajectory::{
     blend_distance, blend_duration, Overlay, ProfileLimits, SpeedProfile, TrajectoryError,
@@ -216,7 +218,7 @@ fn several_and_nested_overlays_and_level_updates() {
     assert!((q.speed_at(0.115) - 0.6 * FEED).abs() < 1e-12);
     assert!(p.with_overlay_levels(&[FEED]).is_err());
     let mut r = q.clone();
-    r.clear_overlays();
+    r.clear_overlays().unwrap();
     assert_eq!(r, SpeedProfile::new(0.15, FEED, limits()).unwrap());
 }
 
@@ -342,4 +344,104 @@ fn feasible_level_clamps_short_sections() {
     p.add_overlay(Overlay::inside(0.10, 0.102, f)).unwrap();
     assert!((p.speed_at(0.101) - f).abs() < 1e-9);
     assert_eq!(p.plateau_speed_at(0.08), FEED);
+}
+
+/// Multi-feed base: rest → 10 mm/s (plunge-like) → 37.5 mm/s → 20 mm/s → rest over 0.15 m (4 transitions).
+fn multi_feed_base() -> SpeedProfile {
+    let spans = [(0.02, 0.010), (0.09, FEED), (0.15, 0.020)];
+    let p = SpeedProfile::from_feed_spans(0.15, &spans, limits()).unwrap();
+    assert_eq!(p.transitions().len(), 4);
+    p
+}
+
+/// The overlays of the multi-feed tests, on the 37.5 mm/s and the 20 mm/s plateaus.
+fn multi_feed_overlays(l1: f64, l2: f64) -> [Overlay; 2] {
+    [
+        Overlay::inside(0.03, 0.06, l1),
+        Overlay::inside(0.10, 0.13, l2),
+    ]
+}
+
+/// Speed of `p` equals the base's outside the sections, and the levels hold inside them (away from blends).
+fn assert_local_to_sections(p: &SpeedProfile, base: &SpeedProfile, overlays: &[Overlay]) {
+    let lim = limits();
+    for k in 0..=3000 {
+        let s = 0.15 * k as f64 / 3000.0;
+        let (vb, v) = (base.speed_at(s), p.speed_at(s));
+        match overlays.iter().find(|o| s > o.s_a && s < o.s_b) {
+            None => assert!(
+                (v - vb).abs() < 1e-9,
+                "outside the overlays at s = {s}: {v} m/s, base {vb} m/s"
+            ),
+            Some(o) => {
+                let v_c = base.plateau_speed_at(o.s_a);
+                let d = blend_distance(v_c, o.level, &lim);
+                if s >= o.s_a + d && s <= o.s_b - d {
+                    assert!((v - o.level).abs() < 1e-9, "level at s = {s}: {v}");
+                }
+                assert!(v <= v_c.max(o.level) + 1e-12 && v >= v_c.min(o.level) - 1e-12);
+            }
+        }
+    }
+}
+
+#[test]
+fn replacing_overlays_on_several_feed_levels_keeps_the_base_feed_changes() {
+    let base = multi_feed_base();
+    check_kinematics(&base, 1e-4);
+    let mut p = base.clone();
+    for o in multi_feed_overlays(0.6 * FEED, 0.7 * 0.020) {
+        p.add_overlay(o).unwrap();
+    }
+    assert_local_to_sections(&p, &base, &multi_feed_overlays(0.6 * FEED, 0.7 * 0.020));
+    check_kinematics(&p, 1e-4);
+    // New levels (the feedrate optimiser's call), including levels above the base plateau.
+    let (l1, l2) = (1.2 * FEED, 1.4 * 0.020);
+    let q = p.with_overlay_levels(&[l1, l2]).unwrap();
+    assert_eq!(q.transitions().len(), 8);
+    assert_eq!(q.base_levels(), base.base_levels());
+    assert_local_to_sections(&q, &base, &multi_feed_overlays(l1, l2));
+    check_kinematics(&q, 1e-4);
+    // Same result as building the overlays on the base directly.
+    let mut direct = base.clone();
+    for o in multi_feed_overlays(l1, l2) {
+        direct.add_overlay(o).unwrap();
+    }
+    assert_eq!(q, direct);
+    // with_replaced_overlays with other sections.
+    let other = [Overlay::inside(0.04, 0.08, 0.5 * FEED)];
+    let r = q.with_replaced_overlays(&other).unwrap();
+    assert_local_to_sections(&r, &base, &other);
+    check_kinematics(&r, 1e-4);
+    // Duration oracle: only the overlay section changes time, by its closed-form extra time.
+    let lim = limits();
+    let (sa, sb, f) = (0.04, 0.08, 0.5 * FEED);
+    let d = blend_distance(FEED, f, &lim);
+    let extra = 2.0 * blend_duration(FEED, f, &lim) + (sb - sa - 2.0 * d) / f - (sb - sa) / FEED;
+    assert!((r.duration() - base.duration() - extra).abs() < 1e-12);
+}
+
+#[test]
+fn clearing_overlays_on_several_feed_levels_restores_the_base_exactly() {
+    let base = multi_feed_base();
+    let mut p = base.clone();
+    for o in multi_feed_overlays(0.6 * FEED, 1.3 * 0.020) {
+        p.add_overlay(o).unwrap();
+    }
+    let empty = p.with_replaced_overlays(&[]).unwrap();
+    assert_eq!(empty, base);
+    assert_eq!(empty.duration().to_bits(), base.duration().to_bits());
+    let mut cleared = p.clone();
+    cleared.clear_overlays().unwrap();
+    assert_eq!(cleared, base);
+    for k in 0..=2000 {
+        let t = base.duration() * k as f64 / 2000.0;
+        assert_eq!(cleared.eval(t), base.eval(t), "t = {t}");
+    }
+    check_kinematics(&cleared, 1e-4);
+    // Plateau speeds at the three programmed levels survive.
+    for (s, v) in [(0.015, 0.010), (0.05, FEED), (0.12, 0.020)] {
+        assert_eq!(cleared.plateau_speed_at(s), v);
+        assert!((cleared.speed_at(s) - v).abs() < 1e-12, "s = {s}");
+    }
 }

@@ -2,7 +2,8 @@
 //! |v|) = path length; velocity/acceleration/angular velocity against central finite differences of the
 //! sampled poses; continuity of the TCP acceleration with bounded jerk; overlays never moving the path; the
 //! paper's case (straight 0.15 m pass at 37.5 mm/s, dt = 1e-4 s, vertical tool); compensated sampling with the
-//! nominal kept as the error reference.
+//! nominal kept as the error reference; `Trajectory::set_overlays` on a program with several F values keeping
+//! every programmed feed change (kinematic limits on the samples, base speed outside the overlays).
 
 use nalgebra::{UnitQuaternion, Vector3};
 use trajectory::{
@@ -264,4 +265,55 @@ fn cam_program_with_plunge_feed() {
     assert!((end - Vector3::new(0.140, -0.005, -0.002)).norm() < 1e-15);
     let sdot: Vec<f64> = sp.iter().map(|p| p.s_dot).collect();
     assert!((trapezoid(&sdot, DT) - traj.path.length()).abs() < 1e-9);
+}
+
+#[test]
+fn set_overlays_keeps_the_programmed_feed_changes() {
+    // Plunge at 600 mm/min (10 mm/s), pass at 2250 mm/min (37.5 mm/s).
+    let text = "G0 X0 Y0 Z5\nG0 Z1\nG1 Z-2 F600\nG1 X75 F2250\nG0 Z5\n";
+    let prog = parse_str(text, "plunge.nc", &ParseOptions::default()).unwrap();
+    let base =
+        Trajectory::from_program(&prog, &PathParameters::default(), ProfileLimits::default())
+            .unwrap();
+    assert_eq!(base.profile.transitions().len(), 3);
+    let plunge_end = base.path.block_spans()[0].s_end;
+    let (sa, sb, f) = (0.02, 0.05, 0.5 * FEED);
+    let mut traj = base.clone();
+    traj.set_overlays(&[Overlay::inside(sa, sb, f)]).unwrap();
+    let lim = ProfileLimits::default();
+    let sp = traj.sample(DT).unwrap();
+    for w in sp.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        assert!(a.s_ddot.abs() <= lim.a_max * (1.0 + 1e-12), "t = {}", a.t);
+        assert!(a.s_dddot.abs() <= lim.j_max * (1.0 + 1e-12));
+        // ṡ is the integral of s̈ (trapezoid error ≤ j_max dt²/4): no jump of the speed.
+        let trap = 0.5 * (a.s_ddot + b.s_ddot) * DT;
+        assert!(
+            (b.s_dot - a.s_dot - trap).abs() <= lim.j_max * DT * DT * 0.26 + 1e-15,
+            "speed jump {} → {} m/s at t = {}",
+            a.s_dot,
+            b.s_dot,
+            a.t
+        );
+        assert!((b.s_ddot - a.s_ddot).abs() <= lim.j_max * DT * (1.0 + 1e-9) + 1e-15);
+        if a.s < plunge_end {
+            assert!(a.s_dot <= 0.010 + 1e-12, "plunge at {} m/s", a.s_dot);
+        }
+    }
+    // Outside the overlay the speed is the base one (37.5 mm/s on the pass), inside it the level.
+    for k in 0..=1000 {
+        let s = base.path.length() * k as f64 / 1000.0;
+        let v = traj.profile.speed_at(s);
+        if s <= sa || s >= sb {
+            assert!((v - base.profile.speed_at(s)).abs() < 1e-9, "s = {s}: {v}");
+        }
+    }
+    assert!((traj.profile.speed_at(0.01) - FEED).abs() < 1e-12);
+    assert!((traj.profile.speed_at(0.035) - f).abs() < 1e-12);
+    assert!((traj.profile.speed_at(0.06) - FEED).abs() < 1e-12);
+    let sdot: Vec<f64> = sp.iter().map(|p| p.s_dot).collect();
+    assert!((trapezoid(&sdot, DT) - traj.path.length()).abs() < 1e-9);
+    // Clearing gives back the programmed profile exactly.
+    traj.set_overlays(&[]).unwrap();
+    assert_eq!(traj, base);
 }
