@@ -96,9 +96,10 @@ fn real_main(cli: Cli) -> i32 {
                 || !(feed_bounds[0] > 0.0
                     && feed_bounds[0] <= 1.0
                     && feed_bounds[1] >= 1.0
-                    && feed_bounds[1] <= 5.0)
+                    && feed_bounds[1] <= 5.0
+                    && feed_bounds[0] < feed_bounds[1])
             {
-                eprintln!("optimiser-proc: error: --feed-bounds {feed_bounds:?}: need lo,hi with 0 < lo ≤ 1 ≤ hi ≤ 5");
+                eprintln!("optimiser-proc: error: --feed-bounds {feed_bounds:?}: need lo,hi with 0 < lo ≤ 1 ≤ hi ≤ 5 and lo < hi");
                 return exit_code::BAD_INPUT;
             }
             if !(1..=10_000).contains(&max_evaluations) {

@@ -58,6 +58,9 @@ pub enum StageError {
     /// An output could not be written.
     #[error("cannot write {path}: {message}")]
     Io { path: PathBuf, message: String },
+    /// The feedrate stage could not be set up or run (troubled areas, Nelder–Mead).
+    #[error("feedrate stage: {0}")]
+    Feedrate(String),
 }
 
 impl StageError {
@@ -570,24 +573,25 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
         let s: Vec<f64> = recs.iter().map(|r| r.s).collect();
         let e: Vec<f64> = recs.iter().map(|r| r.error().norm()).collect();
-        let fe = |e: crate::feedrate::FeedrateError| StageError::Io {
-            path: self.out.clone(),
-            message: e.to_string(),
-        };
+        let fe = |e: crate::feedrate::FeedrateError| StageError::Feedrate(e.to_string());
         let avg = crate::feedrate::centred_moving_average(&t, &e, fp.window).map_err(fe)?;
-        // Sections only where the tool meets the stock: the common station range (nominal engagement), else the
-        // compensated run's cutting range.
+        // Sections only where the tool meets the stock (the common station range, i.e. the nominal engagement,
+        // else the compensated run's cutting range) and where the speed profile has left its start ramp and not
+        // begun its stop ramp: an overlay cannot overlap those transitions.
         let (a, b) = self
             .station_range
             .or_else(|| crate::compensation::cut_range(recs))
             .unwrap_or((0.0, 0.0));
+        let tr = compensated.trajectory.profile.transitions();
+        let ramp_end = tr.iter().find(|t| t.v_from == 0.0).map_or(a, |t| t.s_end);
+        let ramp_start = tr
+            .iter()
+            .rev()
+            .find(|t| t.v_to == 0.0)
+            .map_or(b, |t| t.s_start);
+        let (a, b) = (a.max(ramp_end), b.min(ramp_start));
         let sections =
-            crate::feedrate::troubled_sections(&s, &avg, [a, b], &fp.troubled).map_err(|e| {
-                StageError::Io {
-                    path: self.out.clone(),
-                    message: e.to_string(),
-                }
-            })?;
+            crate::feedrate::troubled_sections(&s, &avg, [a, b], &fp.troubled).map_err(fe)?;
         let v = self.job.feed_rate();
         let mut report = FeedrateReport {
             sections: sections
@@ -652,17 +656,13 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let res = match result {
             Ok(r) => r,
             Err(crate::feedrate::OptimiseError::Objective { error, .. }) => return Err(error),
-            Err(e) => {
-                return Err(StageError::Io {
-                    path: self.out.clone(),
-                    message: format!("{e:?}"),
-                })
-            }
+            Err(e) => return Err(StageError::Feedrate(format!("{e:?}"))),
         };
+        // (Not reported when the nominal levels were infeasible: the logged value is then the penalty.)
         report.at_nominal_feed = res
             .log
             .iter()
-            .find(|ev| ev.x == x0)
+            .find(|ev| ev.x == x0 && ev.extra.is_finite())
             .map(|ev| (ev.f, ev.extra));
         // No feasible point at all: the compensated trajectory stays, at the nominal feed.
         let chosen = if best.is_some() { &res.x_best } else { &x0 };
@@ -729,9 +729,8 @@ impl<'a, T: Transport> Workflow<'a, T> {
                 best = Some((sim, report));
             }
         }
-        let (sim, report) = best.ok_or_else(|| StageError::Io {
-            path: self.out.clone(),
-            message: "the window study needs at least one window".into(),
+        let (sim, report) = best.ok_or_else(|| {
+            StageError::Feedrate("the window study needs at least one window".into())
         })?;
         self.summary.feedrate = report;
         self.summary.window_study = Some(rows.clone());
