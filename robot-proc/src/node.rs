@@ -273,8 +273,8 @@ fn flexible_from_job(
     model_file: Option<&Path>,
 ) -> Result<Box<dyn RobotSimulator>, RobotError> {
     let m = flexible_model_from_job_with(job, model_file)?;
-    let robot =
-        crate::flexible::FlexibleRobot::new(m, crate::flexible::IntegratorParams::default())?;
+    let params = m.integrator;
+    let robot = crate::flexible::FlexibleRobot::new(m, params)?;
     Ok(Box::new(crate::gravity::GravityCalibrated::new(Box::new(
         robot,
     ))))

@@ -94,3 +94,33 @@ fn unknown_key_is_rejected_with_line() {
         other => panic!("expected Parse, got {other:?}"),
     }
 }
+
+#[test]
+fn integrator_settings_come_from_the_model_file() {
+    use robot_proc::flexible::IntegratorParams;
+    // The bundled file states the defaults; a file without the section gets them too.
+    assert_eq!(
+        load(TX200_TOML).unwrap().integrator,
+        IntegratorParams::default()
+    );
+    let start = TX200_TOML.find("[integrator]").unwrap();
+    let end = start + TX200_TOML[start..].find("\n\n").unwrap();
+    let without = format!("{}{}", &TX200_TOML[..start], &TX200_TOML[end..]);
+    assert_eq!(
+        load(&without).unwrap().integrator,
+        IntegratorParams::default()
+    );
+    // A value is taken; out of range is named with its section; an unknown key is a parse error with its line.
+    let t = TX200_TOML.replacen("rho_inf = 0.8", "rho_inf = 0.5", 1);
+    assert_eq!(load(&t).unwrap().integrator.rho_inf, 0.5);
+    let t = TX200_TOML.replacen("rho_inf = 0.8", "rho_inf = 1.5", 1);
+    assert_eq!(invalid_name(&t), "integrator.rho_inf");
+    let t = TX200_TOML.replacen("max_newton_iterations = 25", "max_newton_iterations = 0", 1);
+    assert_eq!(invalid_name(&t), "integrator.max_newton_iterations");
+    let t = TX200_TOML.replacen("[integrator]\n", "[integrator]\nrho = 0.8\n", 1);
+    let k = t.lines().position(|l| l.starts_with("rho =")).unwrap() + 1;
+    match load(&t) {
+        Err(RobotError::Parse { line, .. }) => assert_eq!(line, k),
+        other => panic!("expected Parse, got {other:?}"),
+    }
+}

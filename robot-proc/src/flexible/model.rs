@@ -118,6 +118,8 @@ pub struct FlexibleModel {
     pub act_index: [usize; N_ACT],
     /// Total moving mass including the payload (kg).
     pub total_mass: f64,
+    /// Integrator settings of the model file's `[integrator]` section (defaults when absent), validated.
+    pub integrator: super::integrator::IntegratorParams,
 }
 
 /// The bundled Stäubli TX200 model file.
@@ -267,6 +269,18 @@ impl FlexibleModel {
                 "exactly 6 [[links]] entries are required",
             ));
         }
+        f.integrator.validate().map_err(|e| match e {
+            RobotError::InvalidParameter {
+                name,
+                value,
+                reason,
+            } => RobotError::InvalidParameter {
+                name: format!("integrator.{name}"),
+                value,
+                reason,
+            },
+            other => other,
+        })?;
         finite_all("gravity_m_s2", &f.gravity_m_s2)?;
         finite_all("base.position_mm", &f.base.position_mm)?;
         finite_all("base.rpy_deg", &f.base.rpy_deg)?;
@@ -601,6 +615,7 @@ impl FlexibleModel {
             free_index,
             act_index,
             total_mass,
+            integrator: f.integrator,
         })
     }
 

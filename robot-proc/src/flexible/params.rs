@@ -28,6 +28,10 @@ pub struct ModelFile {
     /// Flexible links (corotational beams), at most one per link.
     #[serde(default)]
     pub beams: Vec<BeamFile>,
+    /// Settings of the generalized-α integrator (ρ∞, Newton tolerance and iteration cap, …); every field
+    /// optional, defaults of [`super::integrator::IntegratorParams`].
+    #[serde(default)]
+    pub integrator: super::integrator::IntegratorParams,
 }
 
 /// `world_from_base` of modified-DH frame 0.
