@@ -12,7 +12,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 job=${1:-$root/optimiser-proc/jobs/paper-case.toml}
-n=${2:-8}
+n=${2:-10}
 cd "$root"
 cargo build -q --release -p robot-proc -p cutter-proc -p optimiser-proc -p cosim-tests
 out=$(mktemp -d)

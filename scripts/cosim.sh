@@ -39,11 +39,19 @@ while [ $# -gt 0 ]; do
         --debug) profile=debug; shift ;;
         --no-build) build=0; shift ;;
         --) shift; extra=("$@"); break ;;
-        -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "cosim.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
 if [ ! -f "$job" ]; then echo "cosim.sh: job file $job not found" >&2; exit 2; fi
+# The prefix names shared-memory files that the cleanup below deletes by pattern: refuse anything but the
+# characters the binaries accept (no '_', which ends the file prefix, so one prefix never matches another's files).
+if [ -n "$prefix" ] && ! [[ "$prefix" =~ ^[A-Za-z0-9-]{1,48}$ ]]; then
+    echo "cosim.sh: --prefix \"$prefix\": allowed 1 to 48 characters A-Z a-z 0-9 -" >&2; exit 2
+fi
+case "$deadline" in
+    ''|*[!0-9.]*) echo "cosim.sh: --deadline-s \"$deadline\": allowed a positive number of seconds" >&2; exit 2 ;;
+esac
 
 if [ "$build" = 1 ]; then
     flag=(); [ "$profile" = release ] && flag=(--release)
@@ -101,8 +109,10 @@ while [ "${#live[@]}" -gt 0 ]; do
         first_fail=$code
         echo "cosim.sh: ${name_of[$finished]} exited with code $code" >&2
         # The others are told through the abort channel and exit within milliseconds; one that had not joined
-        # yet (still in its handshake) is stopped after a short grace period.
-        ( sleep 2; for p in "${pids[@]}"; do kill -TERM "$p" 2> /dev/null; done ) &
+        # yet (still in its handshake) is stopped after a short grace period, and one that ignores SIGTERM (stopped,
+        # or stuck in a computation) is killed after a second one.
+        ( sleep 2; for p in "${pids[@]}"; do kill -TERM "$p" 2> /dev/null; done
+          sleep 3; for p in "${pids[@]}"; do kill -KILL "$p" 2> /dev/null; done ) &
         killer=$!
     fi
 done

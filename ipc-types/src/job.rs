@@ -350,6 +350,31 @@ pub struct Job {
     pub compensation: Option<CompensationSection>,
 }
 
+/// The dotted key (`section.key`) of a `key = value` line of a TOML text (1-based `line`), if it is one.
+fn key_of_line(text: &str, line: usize) -> Option<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let l = lines.get(line.checked_sub(1)?)?.trim();
+    let (k, _) = l.split_once('=')?;
+    let k = k.trim();
+    if k.is_empty()
+        || !k
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return None;
+    }
+    let section = lines[..line - 1].iter().rev().find_map(|l| {
+        l.trim()
+            .strip_prefix('[')
+            .and_then(|r| r.split(']').next())
+            .map(|s| s.trim_matches(['[', ' ']).to_string())
+    });
+    Some(match section {
+        Some(s) if !s.is_empty() => format!("{s}.{k}"),
+        _ => k.to_string(),
+    })
+}
+
 fn check(
     src: &JobSource,
     key: &str,
@@ -383,10 +408,17 @@ impl Job {
     pub fn parse(src: &JobSource) -> Result<Job, JobError> {
         let mut job: Job = toml::from_str(&src.text).map_err(|e| {
             let line = e.span().map(|s| src.line_at(s.start)).unwrap_or(1);
+            let mut message = e.message().trim().to_string();
+            // A wrong value (e.g. a string for a number) is reported by toml without its key: name it.
+            if let Some(key) = key_of_line(&src.text, line) {
+                if !message.contains(&key) {
+                    message = format!("{key}: {message}");
+                }
+            }
             JobError::Parse {
                 file: src.file.clone(),
                 line,
-                message: e.message().trim().to_string(),
+                message,
             }
         })?;
         job.validate(src)?;
@@ -895,6 +927,23 @@ tool_axis = [0.0, 0.0, -1.0]
             + 1;
         assert!(e.contains("helix_angle"), "{e}");
         assert!(e.contains(&format!("job.toml:{line}:")), "{e}");
+    }
+
+    #[test]
+    fn wrong_type_names_key_and_line() {
+        let text = SAMPLE.replace("feed_per_tooth_mm = 0.1", "feed_per_tooth_mm = \"abc\"");
+        let e = Job::parse(&src(&text)).unwrap_err().to_string();
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("feed_per_tooth_mm"))
+            .unwrap()
+            + 1;
+        assert!(
+            e.contains(&format!(
+                "job.toml:{line}: cutting.feed_per_tooth_mm: invalid type"
+            )),
+            "{e}"
+        );
     }
 
     #[test]

@@ -120,7 +120,7 @@ impl Channel {
 /// Longest accepted prefix.
 pub const MAX_PREFIX_LEN: usize = 48;
 
-/// Check a co-simulation prefix: 1..=48 characters of `[A-Za-z0-9_-]`.
+/// Check a co-simulation prefix: 1..=48 characters of `[A-Za-z0-9-]` (no `_`, which ends the file prefix).
 pub fn validate_prefix(prefix: &str) -> Result<(), String> {
     if prefix.is_empty() || prefix.len() > MAX_PREFIX_LEN {
         return Err(format!(
@@ -130,10 +130,11 @@ pub fn validate_prefix(prefix: &str) -> Result<(), String> {
     }
     if let Some(c) = prefix
         .chars()
-        .find(|c| !(c.is_ascii_alphanumeric() || *c == '_' || *c == '-'))
+        .find(|c| !(c.is_ascii_alphanumeric() || *c == '-'))
     {
+        // No '_': it ends the file prefix `iox2_vm_<prefix>_`, so that no prefix's files match another's.
         return Err(format!(
-            "service prefix {prefix:?} contains {c:?}; allowed characters are A-Z a-z 0-9 _ -"
+            "service prefix {prefix:?} contains {c:?}; allowed characters are A-Z a-z 0-9 -"
         ));
     }
     Ok(())
@@ -174,7 +175,9 @@ mod tests {
 
     #[test]
     fn prefix_rules() {
-        assert!(validate_prefix("abc_1-2").is_ok());
+        assert!(validate_prefix("abc-1-2").is_ok());
+        // '_' would let the files of "a" match those of "a_b" (file prefixes iox2_vm_a_ and iox2_vm_a_b_).
+        assert!(validate_prefix("abc_1").is_err());
         assert!(validate_prefix("").is_err());
         assert!(validate_prefix("a/b").is_err());
         assert!(validate_prefix(&"x".repeat(49)).is_err());

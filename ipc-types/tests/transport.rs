@@ -86,6 +86,19 @@ fn exchange<T: Transport>(opt: T, robot: T, cutter: T) {
     opt.send(&Message::Setpoint(bad)).unwrap();
     let e = robot.recv_setpoint(0).unwrap_err().to_string();
     assert!(e.contains("position") && e.contains("not finite"), "{e}");
+    // A peer speaking another schema version is refused, naming it and the step.
+    let mut other = sp(1);
+    other.header.run_id = 3;
+    other.header.schema_version = SCHEMA_VERSION + 1;
+    robot.begin_run(3); // drops the refused message of run 2
+    opt.send(&Message::Setpoint(other)).unwrap();
+    let e = robot.recv_setpoint(1).unwrap_err().to_string();
+    assert!(
+        e.contains("optimiser")
+            && e.contains("step 1")
+            && e.contains(&format!("schema version {}", SCHEMA_VERSION + 1)),
+        "{e}"
+    );
     // Abort reaches the others.
     cutter.send_abort(1, "dexel failure");
     let e = opt.recv_tcp(99).unwrap_err();

@@ -220,6 +220,64 @@ fn e_sigint_stops_all_with_130() {
     assert_eq!(code(&x), Some(130), "launcher: {}", stderr(&x));
 }
 
+#[test]
+fn e2_sigterm_stops_all_with_130() {
+    // SIGTERM (what a job scheduler sends) to one process: as SIGINT, all exit 130, nothing left behind.
+    let p = prefix("e2");
+    let out = scratch("e2t");
+    let job = job("optimiser-proc/jobs/paper-case.toml");
+    let [r, c, o] = start_set(&p, &job, &out, None);
+    std::thread::sleep(Duration::from_millis(700));
+    signal(c.id(), "TERM").unwrap();
+    for (name, child) in [("robot", r), ("cutter", c), ("optimiser", o)] {
+        let (x, _) = wait_limit(child, Duration::from_secs(30)).unwrap();
+        assert_eq!(code(&x), Some(130), "{name}: {}", stderr(&x));
+    }
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn e3_stalled_cutter_is_named_and_the_launcher_returns() {
+    // SIGSTOP the cutter mid-run (a stall, not a death: its node stays alive): the robot and the optimiser miss
+    // the 2 s deadline and exit 1 naming the cutter; the launcher then kills the stopped cutter (it cannot act
+    // on SIGTERM) and returns 1; no shared memory of the prefix is left.
+    let p = prefix("e3");
+    let out = scratch("e3");
+    let mut cmd = Command::new("bash");
+    cmd.arg(root().join("scripts/cosim.sh"))
+        .arg("--job")
+        .arg(job("optimiser-proc/jobs/paper-case.toml"))
+        .args(["--out"])
+        .arg(&out)
+        .args(["--no-build", "--prefix", &p, "--deadline-s", "2", "--"])
+        .args(["--quiet", "--until", "compensated"]);
+    cmd.env(
+        "COSIM_BIN_DIR",
+        bin("robot-proc").unwrap().parent().unwrap(),
+    );
+    let child = spawn(&mut cmd).unwrap();
+    std::thread::sleep(Duration::from_millis(1200));
+    let pid = Command::new("pgrep")
+        .args(["-f", &format!("cutter-proc run .*--prefix {p}")])
+        .output()
+        .unwrap();
+    let pid = String::from_utf8_lossy(&pid.stdout).trim().to_string();
+    assert!(!pid.is_empty(), "cutter running");
+    signal(pid.parse().unwrap(), "STOP").unwrap();
+    let (x, t) = wait_limit(child, Duration::from_secs(60)).unwrap();
+    let e = stderr(&x);
+    assert_eq!(code(&x), Some(1), "launcher: {e}");
+    // (The robot, on the critical path, sees it first and aborts; the optimiser passes its reason on.)
+    assert!(
+        e.contains("robot-proc: error: cutter did not send")
+            && e.lines()
+                .any(|l| l.starts_with("optimiser-proc: error:") && l.contains("cutter")),
+        "both peers name the stalled cutter: {e}"
+    );
+    assert!(t < Duration::from_secs(30), "returned after {t:?}");
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
 fn bad_job(tag: &str, edit: impl Fn(&str) -> String) -> std::path::PathBuf {
     let text = std::fs::read_to_string(job(SHORT)).unwrap();
     let d = scratch(tag);
@@ -249,7 +307,8 @@ fn f_bad_job_files_exit_2_naming_field_and_line() {
                     .join("\n")
             }),
             "axial_slices",
-            None,
+            // A missing key is reported at the header of its table.
+            Some("[cutting]"),
         ),
         (
             "negative",
