@@ -906,11 +906,7 @@ tool_axis = [0.0, 0.0, -1.0]
     fn negative_feed_names_key_and_line() {
         let text = SAMPLE.replace("feed_per_tooth_mm = 0.1", "feed_per_tooth_mm = -0.1");
         let e = Job::parse(&src(&text)).unwrap_err().to_string();
-        let line = text
-            .lines()
-            .position(|l| l.starts_with("feed_per_tooth_mm"))
-            .unwrap()
-            + 1;
+        let line = line(&text, "feed_per_tooth_mm");
         assert!(e.contains("cutting.feed_per_tooth_mm"), "{e}");
         assert!(e.contains(&format!("job.toml:{line}:")), "{e}");
         assert!(e.contains("-0.1"), "{e}");
@@ -933,11 +929,7 @@ tool_axis = [0.0, 0.0, -1.0]
     fn wrong_type_names_key_and_line() {
         let text = SAMPLE.replace("feed_per_tooth_mm = 0.1", "feed_per_tooth_mm = \"abc\"");
         let e = Job::parse(&src(&text)).unwrap_err().to_string();
-        let line = text
-            .lines()
-            .position(|l| l.starts_with("feed_per_tooth_mm"))
-            .unwrap()
-            + 1;
+        let line = line(&text, "feed_per_tooth_mm");
         assert!(
             e.contains(&format!(
                 "job.toml:{line}: cutting.feed_per_tooth_mm: invalid type"
