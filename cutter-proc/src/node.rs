@@ -45,10 +45,7 @@ pub fn case_from_job(
     let parameters = CuttingParameters {
         spindle_speed: job.spindle_speed(),
         axial_slices: c.axial_slices,
-        sliced_height: c
-            .sliced_height_mm
-            .map(|h| h * 1e-3)
-            .unwrap_or_else(|| default_sliced_height(job)),
+        sliced_height: sliced_height(job),
     };
     parameters.validate(&tool)?;
     let stock = StockBox::new(mm3(job.stock.min_mm), mm3(job.stock.max_mm))?;
@@ -92,6 +89,13 @@ fn dexel_from_job(
         stock,
         p,
     )?))
+}
+
+/// The sliced band height of a job (m): `cutting.sliced_height_mm`, else [`default_sliced_height`].
+pub fn sliced_height(job: &Job) -> f64 {
+    job.cutting
+        .sliced_height_mm
+        .map_or_else(|| default_sliced_height(job), |h| h * 1e-3)
 }
 
 /// Default height of the sliced band (m): the stock's largest extent above the tool tip along the tool axis

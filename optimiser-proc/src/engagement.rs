@@ -1,9 +1,9 @@
-//! Nominal tool–stock ENGAGEMENT of a job: the range [s_in, s_out] of the path abscissa s over which the
+//! Nominal tool–stock engagement of a job: the range [s_in, s_out] of the path abscissa s over which the
 //! nominal flat-end tool meets the initial stock box, and the largest axial depth of material engaged above
 //! the tool tip — the cutting window t ∈ [t_m,0, t_m,f] of the paper's error indices (Eqs. 6–7: "the moment the
 //! tool starts and stops cutting").
 //!
-//! Use. The lead takes [`Engagement::s_in`]..[`Engagement::s_out`] as the COMMON station range of the
+//! Use. The workflow takes [`Engagement::s_in`]..[`Engagement::s_out`] as the common station range of the
 //! accumulated error e_acc = Σ_k ‖e_milling,k‖² (paper Eq. 7) for all runs of a job (initial run, every
 //! mirroring iteration, every feedrate trial): the stations are fixed by the nominal geometry, not by where a
 //! particular run happened to report forces, so e_acc values of different runs compare. [`check_stock`] refuses,
@@ -34,7 +34,7 @@
 //! exact where the depth is constant or at a sample (the straight passes of the shipped jobs), otherwise low
 //! by at most h·|du_top/ds| (h·tan(ramp angle) on a ramp).
 
-use cutter_proc::node::default_sliced_height;
+use cutter_proc::node::sliced_height;
 use ipc_types::job::{Job, JobError, JobSource};
 use nalgebra::Vector3;
 use trajectory::Trajectory;
@@ -340,13 +340,6 @@ fn find(job: &Job, traj: &Trajectory) -> Option<Found> {
 /// stock.
 pub fn nominal_engagement(job: &Job, traj: &Trajectory) -> Option<Engagement> {
     find(job, traj).map(|f| f.engagement)
-}
-
-/// The cutter's sliced band height (m): `cutting.sliced_height_mm`, or cutter-proc's default.
-fn sliced_height(job: &Job) -> f64 {
-    job.cutting
-        .sliced_height_mm
-        .map_or_else(|| default_sliced_height(job), |h| h * 1e-3)
 }
 
 /// [`nominal_engagement`] as a job check before any simulation. Errors ([`JobError::Invalid`], exit code 2):

@@ -754,11 +754,8 @@ impl<'a, T: Transport> Workflow<'a, T> {
 
     /// A clearance point 5 mm back along the tool axis from a world point (m), in the output frame (mm).
     fn clearance_mm(&self, w: [f64; 3], out_mm: &dyn Fn([f64; 3]) -> [f64; 3]) -> [f64; 3] {
-        let a = self.job.path.tool_axis;
-        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-            .sqrt()
-            .max(f64::MIN_POSITIVE);
-        out_mm(std::array::from_fn(|i| w[i] - 5e-3 * a[i] / n))
+        let a = self.job.tool_axis();
+        out_mm(std::array::from_fn(|i| w[i] - 5e-3 * a[i]))
     }
 
     /// Export the corrected program of the final stage `stage` — what goes to the robot:
@@ -804,29 +801,27 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let nodes = traj.path.nodes();
         let s_nodes = traj.path.node_abscissae();
         let node_mm = |i: usize| out_mm(nodes[i].translation.vector.into());
-        let rapids_before: Vec<[f64; 3]> = match program {
-            Some(p) => p
-                .blocks
+        // The program's rapids (program frame, mm) before the first and after the last feed move.
+        let ends_mm = |blocks: &[trajectory::MotionBlock]| -> Vec<[f64; 3]> {
+            blocks
                 .iter()
-                .take_while(|b| !b.is_feed())
-                .map(|b| b.end.into())
-                .map(|e: [f64; 3]| e.map(|c| c * 1e3))
-                .collect(),
-            None => vec![self.clearance_mm(nodes[0].translation.vector.into(), &out_mm)],
+                .map(|b| <[f64; 3]>::from(b.end).map(|c| c * 1e3))
+                .collect()
         };
-        let rapids_after: Vec<[f64; 3]> = match program {
+        let pos = |w: nalgebra::Isometry3<f64>| w.translation.vector.into();
+        let (rapids_before, rapids_after) = match program {
             Some(p) => {
+                let first_feed = p.blocks.iter().position(|b| b.is_feed()).unwrap_or(0);
                 let last_feed = p.blocks.iter().rposition(|b| b.is_feed()).unwrap_or(0);
-                p.blocks[last_feed + 1..]
-                    .iter()
-                    .map(|b| b.end.into())
-                    .map(|e: [f64; 3]| e.map(|c| c * 1e3))
-                    .collect()
+                (
+                    ends_mm(&p.blocks[..first_feed]),
+                    ends_mm(&p.blocks[last_feed + 1..]),
+                )
             }
-            None => {
-                let last = nodes[nodes.len() - 1].translation.vector.into();
-                vec![self.clearance_mm(last, &out_mm)]
-            }
+            None => (
+                vec![self.clearance_mm(pos(nodes[0]), &out_mm)],
+                vec![self.clearance_mm(pos(nodes[nodes.len() - 1]), &out_mm)],
+            ),
         };
         for p in &rapids_before {
             g.push_str(&format!("G0 {}\n", xyz(*p)));

@@ -9,8 +9,7 @@ use clap::Parser;
 use ipc_types::job::Job;
 use ipc_types::process::{cleanup, init_tracing, read_text, serve_peer};
 use ipc_types::{exit_code, Role};
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
-use robot_proc::flexible::FlexibleModel;
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use robot_proc::node::{model_from_job_with, run_standalone, RobotLoop};
 use robot_proc::RobotError;
 
@@ -184,17 +183,6 @@ enum Target {
     Pose(Isometry3<f64>),
 }
 
-/// TCP pose (world_from_tcp) of the undeformed chain of `model` at actuated angles `q` (rad).
-fn rigid_tcp_pose(model: &FlexibleModel, q: &[f64; 6]) -> Isometry3<f64> {
-    use robot_proc::flexible::dynamics::{forward_kinematics, set_state, tcp_pose};
-    let mut d = robot_proc::flexible::FlexibleData::new(model);
-    let z = robot_proc::flexible::FreeVector::zeros();
-    let (q, zero) = (Vector6::from(*q), Vector6::zeros());
-    set_state(model, &mut d, &q, &zero, &zero, &z, &z, &z);
-    forward_kinematics(model, &mut d);
-    tcp_pose(model, &d)
-}
-
 /// Roll, pitch, yaw (deg) of a rotation, R = Rz(yaw)·Ry(pitch)·Rx(roll).
 fn rpy_deg(r: &Rotation3<f64>) -> [f64; 3] {
     let (roll, pitch, yaw) = r.euler_angles();
@@ -242,7 +230,7 @@ fn analyse(args: &AnalyseArgs) -> i32 {
                     let d = d.map(f64::to_radians);
                     UnitQuaternion::from_euler_angles(d[0], d[1], d[2])
                 }
-                None => rigid_tcp_pose(&model, &q_ref).rotation,
+                None => robot_proc::flexible::analyse::rigid_tcp_pose(&model, &q_ref).rotation,
             };
             let p = p.map(|v| v * 1e-3);
             Target::Pose(Isometry3::from_parts(
@@ -282,7 +270,10 @@ fn analyse(args: &AnalyseArgs) -> i32 {
     } else {
         table(
             &a,
-            &rigid_tcp_pose(&model, &a.joint_deg.map(f64::to_radians)),
+            &robot_proc::flexible::analyse::rigid_tcp_pose(
+                &model,
+                &a.joint_deg.map(f64::to_radians),
+            ),
         )
     };
     // A closed pipe (`| head`) is not an error of the analysis.

@@ -192,6 +192,25 @@ pub fn analyse_pose(
     analyse(model, &[q[0], q[1], q[2], q[3], q[4], q[5]], wrench)
 }
 
+/// TCP pose (world_from_tcp) of the undeformed chain of `model` at actuated angles `q` (rad): the commanded
+/// pose, without deformation.
+pub fn rigid_tcp_pose(model: &FlexibleModel, q: &[f64; 6]) -> nalgebra::Isometry3<f64> {
+    let mut data = FlexibleData::new(model);
+    let (z, zero) = (FreeVector::zeros(), Vector6::zeros());
+    set_state(
+        model,
+        &mut data,
+        &Vector6::from(*q),
+        &zero,
+        &zero,
+        &z,
+        &z,
+        &z,
+    );
+    forward_kinematics(model, &mut data);
+    tcp_pose(model, &data)
+}
+
 /// Analyse the model at actuated angles `q` (rad); `wrench` (optional) gives the static deflection.
 pub fn analyse(
     model: &FlexibleModel,
@@ -214,18 +233,7 @@ pub fn analyse(
     );
     forward_kinematics(model, &mut data);
     let pose = tcp_pose(model, &data);
-    set_state(
-        model,
-        &mut data,
-        &qv,
-        &Vector6::zeros(),
-        &Vector6::zeros(),
-        &z,
-        &z,
-        &z,
-    );
-    forward_kinematics(model, &mut data);
-    let rigid = tcp_pose(model, &data);
+    let rigid = rigid_tcp_pose(model, q);
     let c = lin.compliance()?;
     let k = c.try_inverse().ok_or_else(|| singular("TCP compliance"))?;
     let (w, phi) = lin.modes()?;
