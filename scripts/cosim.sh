@@ -10,7 +10,7 @@
 #   --robot CMD    robot program speaking the protocol (default: "robot-proc run"); the launcher appends
 #                  "--job FILE --prefix P"
 #   --cutter CMD   cutter program, same convention (default: "cutter-proc run")
-#   --prefix P     service prefix (default: a fresh unique one)
+#   --prefix P     service prefix, 1–48 of A-Z a-z 0-9 - (default: a fresh unique one)
 #   --debug        use the debug build instead of release
 #   --no-build     do not run cargo build
 #   (env COSIM_BIN_DIR: folder of the binaries, default target/<profile>)
