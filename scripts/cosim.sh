@@ -2,7 +2,7 @@
 # Launch one co-simulation process set: robot-proc, cutter-proc and optimiser-proc with a fresh service
 # prefix and one job file.
 #
-# usage: scripts/cosim.sh [--job FILE] [--out DIR] [--robot CMD] [--cutter CMD] [--prefix P]
+# usage: scripts/cosim.sh [--job FILE] [--out DIR] [--robot CMD] [--cutter CMD] [--prefix P] [--check]
 #                         [--debug] [--no-build] [--deadline-s S] [-- EXTRA OPTIMISER ARGS]
 #
 #   --job FILE     job file (default: optimiser-proc/jobs/paper-case.toml, the paper's case)
@@ -11,6 +11,8 @@
 #                  "--job FILE --prefix P"
 #   --cutter CMD   cutter program, same convention (default: "cutter-proc run")
 #   --prefix P     service prefix, 1–48 of A-Z a-z 0-9 - (default: a fresh unique one)
+#   --check        check the job with the whole set and run nothing: the optimiser its file and trajectory,
+#                  the robot its reach, the cutter the tool's engagement with the stock (exit 2 if refused)
 #   --debug        use the debug build instead of release
 #   --no-build     do not run cargo build
 #   (env COSIM_BIN_DIR: folder of the binaries, default target/<profile>)
@@ -26,6 +28,7 @@ cutter_cmd=""
 prefix=""
 profile=release
 build=1
+check=0
 deadline=5
 extra=()
 while [ $# -gt 0 ]; do
@@ -37,9 +40,10 @@ while [ $# -gt 0 ]; do
         --prefix) prefix="$2"; shift 2 ;;
         --deadline-s) deadline="$2"; shift 2 ;;
         --debug) profile=debug; shift ;;
+        --check) check=1; shift ;;
         --no-build) build=0; shift ;;
         --) shift; extra=("$@"); break ;;
-        -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "cosim.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -91,7 +95,11 @@ trap on_signal INT TERM
 
 start robot "${robot_argv[@]}" --job "$job" --prefix "$prefix"
 start cutter "${cutter_argv[@]}" --job "$job" --prefix "$prefix"
-start optimiser "$bin/optimiser-proc" run --job "$job" --prefix "$prefix" --out "$out" --deadline-s "$deadline" "${extra[@]}"
+if [ "$check" = 1 ]; then
+    start optimiser "$bin/optimiser-proc" check --job "$job" --prefix "$prefix" --deadline-s "$deadline" "${extra[@]}"
+else
+    start optimiser "$bin/optimiser-proc" run --job "$job" --prefix "$prefix" --out "$out" --deadline-s "$deadline" "${extra[@]}"
+fi
 
 first_fail=0
 declare -A live

@@ -47,7 +47,6 @@ pub struct AnalyticEngine {
     dt: f64,
     chips: Vec<f64>,
     angles: Vec<f64>,
-    widths: Vec<f64>,
 }
 
 impl AnalyticEngine {
@@ -62,24 +61,18 @@ impl AnalyticEngine {
         stock.validate()?;
         let model = MechanisticModel::new(tool, coefficients, parameters)?;
         let n = model.n_elements();
-        let ns = model.n_slices();
         Ok(Self {
             model,
             stock,
             dt: 1e-4,
             chips: vec![0.0; n],
             angles: vec![0.0; n],
-            widths: vec![0.0; ns],
         })
     }
 
     /// The mechanistic model.
     pub fn model(&self) -> &MechanisticModel {
         &self.model
-    }
-    /// The stock box.
-    pub fn stock(&self) -> &StockBox {
-        &self.stock
     }
     /// Chip thickness of every element at the last step (m), index j·n_slices + k.
     pub fn chip_thickness(&self) -> &[f64] {
@@ -88,10 +81,6 @@ impl AnalyticEngine {
     /// Angular position θ of every element at the last step (rad, TCP frame, unwrapped), same indexing.
     pub fn element_angles(&self) -> &[f64] {
         &self.angles
-    }
-    /// Engaged width w_k across the feed of each slice at the last step (m).
-    pub fn engaged_widths(&self) -> &[f64] {
-        &self.widths
     }
 }
 
@@ -174,7 +163,6 @@ impl CutterEngine for AnalyticEngine {
     fn reset(&mut self, dt: f64) {
         self.dt = dt;
         self.chips.fill(0.0);
-        self.widths.fill(0.0);
     }
 
     fn step(&mut self, state: &ToolState) -> Result<CutResult, CutterError> {
@@ -207,14 +195,12 @@ impl CutterEngine for AnalyticEngine {
                     self.chips[j * ns + k] = 0.0;
                     self.angles[j * ns + k] = m.element_angle(j, k, spindle_angle);
                 }
-                self.widths[k] = 0.0;
                 continue;
             }
             let f_hat = v_perp / speed;
             let centre = tip + lever;
             let n_hat = axis.cross(&f_hat);
             let w = front_arc_width(&centre, &f_hat, &n_hat, radius, &self.stock);
-            self.widths[k] = w;
             volume_rate += speed * w * dz;
             for j in 0..m.n_flutes() {
                 let fz = speed * m.preceding_pitch(j) / omega;

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
+use job::peer::PeerArgs;
+use job::Engine;
 
 /// Cutting process of the virtual-machining co-simulation: receives the actual TCP state every step, removes
 /// material (tri-dexel engine) and publishes the milling wrench of the Altintas mechanistic model.
@@ -22,10 +24,10 @@ pub enum Command {
     /// Join a co-simulation as its cutter (iceoryx2 services `<prefix>/...`).
     Run {
         #[command(flatten)]
-        peer: ipc_types::process::PeerArgs,
-        /// Cutting engine: dexel or analytic (default: the job's cutting.engine, else dexel).
-        #[arg(long)]
-        engine: Option<String>,
+        peer: PeerArgs,
+        /// Cutting engine (default: the job's cutting.engine, else dexel).
+        #[arg(long, value_enum)]
+        engine: Option<Engine>,
         /// Write the machined workpiece of the last run as STL at shutdown (dexel engine).
         #[arg(long)]
         stl: Option<PathBuf>,
@@ -44,9 +46,9 @@ pub enum Command {
         /// Also write the machined workpiece as STL (dexel engine).
         #[arg(long)]
         stl: Option<PathBuf>,
-        /// Cutting engine: dexel or analytic.
-        #[arg(long)]
-        engine: Option<String>,
+        /// Cutting engine (default: the job's cutting.engine, else dexel).
+        #[arg(long, value_enum)]
+        engine: Option<Engine>,
     },
     /// Remove what dead processes of a co-simulation left in shared memory.
     Cleanup {

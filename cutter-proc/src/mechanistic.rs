@@ -98,10 +98,6 @@ impl MechanisticModel {
     pub fn tool(&self) -> &Tool {
         &self.tool
     }
-    /// The cutting coefficients.
-    pub fn coefficients(&self) -> &CuttingCoefficients {
-        &self.coefficients
-    }
     /// The cutting parameters.
     pub fn parameters(&self) -> &CuttingParameters {
         &self.parameters
@@ -155,12 +151,6 @@ impl MechanisticModel {
     #[inline]
     pub fn element_angle(&self, j: usize, k: usize, spindle_angle: f64) -> f64 {
         spindle_angle + self.flute_offsets[j] - self.helix_lag * self.slice_heights[k]
-    }
-
-    /// Angular position of flute j at an arbitrary height u above the tip (rad).
-    #[inline]
-    pub fn flute_angle_at(&self, j: usize, u: f64, spindle_angle: f64) -> f64 {
-        spindle_angle + self.flute_offsets[j] - self.helix_lag * u
     }
 
     /// Position of element at angle θ in slice k, TCP frame (m).

@@ -1,19 +1,17 @@
-//! Adapter between the cutting library and the co-simulation contract: engine construction from the job
-//! file, message ↔ nalgebra conversions, and the per-run step loop of paper §2.1's strong explicit coupling:
-//! receive TcpState_n, compute F_n (and remove material), publish it.
+//! IPC adapter between the cutting library and the co-simulation contract (`ipc-types`): message ↔ library
+//! conversions, the per-run step loop of paper §2.1's strong explicit coupling (receive TcpState_n, compute F_n
+//! and remove material, publish it) with the report of the job check in the handshake, and standalone mode
+//! (the forces for a sequence of TCP-state messages, e.g. read from a pose CSV).
 
-use ipc_types::job::{mm3, Job};
 use ipc_types::{
-    Control, CosimError, Endpoint, Header, Message, MillingForce, Role, StepLoop, TcpState,
-    Transport,
+    Control, CosimError, Endpoint, Header, Message, MillingForce, ReadyReport, Role, StepLoop,
+    TcpState, Transport,
 };
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use crate::analytic::AnalyticEngine;
-use crate::dexel::{DexelEngine, DexelParameters};
-use crate::stock::StockBox;
-use crate::tool::{CuttingCoefficients, CuttingParameters, Tool};
-use crate::{CutResult, CutterEngine, CutterError, EngineDiagnostics, ToolState};
+use crate::checks::JobCheck;
+use crate::engine::{CutResult, CutterEngine, EngineDiagnostics, ToolState};
+use crate::error::CutterError;
 
 /// Failure of the cutter process.
 #[derive(Debug, thiserror::Error)]
@@ -24,101 +22,6 @@ pub enum NodeError {
     /// Co-simulation failure (peer, protocol, interrupt).
     #[error(transparent)]
     Cosim(#[from] CosimError),
-}
-
-/// Engines selectable from the CLI / job file.
-pub const ENGINES: [&str; 2] = ["dexel", "analytic"];
-
-/// Engine used when neither the CLI nor the job names one.
-pub const DEFAULT_ENGINE: &str = "dexel";
-
-/// Tool, coefficients and cutting parameters of a job.
-pub fn case_from_job(
-    job: &Job,
-) -> Result<(Tool, CuttingCoefficients, CuttingParameters, StockBox), CutterError> {
-    let t = &job.tool;
-    let tool = Tool::from_mm_deg(t.diameter_mm, &t.pitch_deg, t.helix_deg, t.flute_length_mm)?;
-    let c = &job.cutting;
-    let [ktc, krc, kac] = c.shear_coefficients_mpa;
-    let [kte, kre, kae] = c.edge_coefficients_n_per_mm;
-    let coefficients = CuttingCoefficients::from_mpa_n_per_mm(ktc, krc, kac, kte, kre, kae);
-    let parameters = CuttingParameters {
-        spindle_speed: job.spindle_speed(),
-        axial_slices: c.axial_slices,
-        sliced_height: sliced_height(job),
-    };
-    parameters.validate(&tool)?;
-    let stock = StockBox::new(mm3(job.stock.min_mm), mm3(job.stock.max_mm))?;
-    Ok((tool, coefficients, parameters, stock))
-}
-
-/// Build the engine `name` ("dexel" or "analytic") for a job.
-pub fn engine_from_job(job: &Job, name: &str) -> Result<Box<dyn CutterEngine>, CutterError> {
-    let (tool, coefficients, parameters, stock) = case_from_job(job)?;
-    match name {
-        "analytic" => Ok(Box::new(AnalyticEngine::new(
-            tool,
-            coefficients,
-            parameters,
-            stock,
-        )?)),
-        "dexel" => dexel_from_job(job, tool, coefficients, parameters, stock),
-        other => Err(CutterError::InvalidParameter {
-            name: "cutting engine".into(),
-            value: other.into(),
-            reason: format!("allowed: {}", ENGINES.join(", ")),
-        }),
-    }
-}
-
-fn dexel_from_job(
-    job: &Job,
-    tool: Tool,
-    coefficients: CuttingCoefficients,
-    parameters: CuttingParameters,
-    stock: StockBox,
-) -> Result<Box<dyn CutterEngine>, CutterError> {
-    let mut p = DexelParameters::default();
-    if let Some(s) = job.cutting.dexel_spacing_mm {
-        p.spacing = s * 1e-3;
-    }
-    Ok(Box::new(DexelEngine::new(
-        tool,
-        coefficients,
-        parameters,
-        stock,
-        p,
-    )?))
-}
-
-/// The sliced band height of a job (m): `cutting.sliced_height_mm`, else [`default_sliced_height`].
-pub fn sliced_height(job: &Job) -> f64 {
-    job.cutting
-        .sliced_height_mm
-        .map_or_else(|| default_sliced_height(job), |h| h * 1e-3)
-}
-
-/// Default height of the sliced band (m): the stock's largest extent above the tool tip along the tool axis
-/// over the path points (`Job::path_points`: the straight pass's ends, or a program's feed moves), i.e. the
-/// axial depth of cut at the deepest point of the path, plus 0.5 mm for deflection, within the flute length.
-pub fn default_sliced_height(job: &Job) -> f64 {
-    let axis = job.tool_axis();
-    let (lo, hi) = (mm3(job.stock.min_mm), mm3(job.stock.max_mm));
-    let mut ap: f64 = 0.0;
-    for p in job.path_points() {
-        for i in 0..8 {
-            let c = [
-                if i & 1 == 0 { lo[0] } else { hi[0] },
-                if i & 2 == 0 { lo[1] } else { hi[1] },
-                if i & 4 == 0 { lo[2] } else { hi[2] },
-            ];
-            // Height above the tip = along −axis (the axis points from the spindle to the tip).
-            let h = -((c[0] - p[0]) * axis[0] + (c[1] - p[1]) * axis[1] + (c[2] - p[2]) * axis[2]);
-            ap = ap.max(h);
-        }
-    }
-    let flute = job.tool.flute_length_mm * 1e-3;
-    (ap + 0.5e-3).clamp(0.1e-3, flute)
 }
 
 /// Decode a TCP state.
@@ -149,14 +52,25 @@ pub fn milling_force(header: Header, r: &CutResult) -> MillingForce {
     }
 }
 
-/// The cutter side of the lock-step protocol around an engine.
+/// The cutter side of the lock-step protocol around an engine, for a job that passed the cutter's check.
 pub struct CutterLoop {
     /// The engine being driven.
     pub engine: Box<dyn CutterEngine>,
+    /// What the check of the job found ([`crate::checks::check_job`]), reported with Ready.
+    pub check: JobCheck,
 }
 
 impl StepLoop for CutterLoop {
     type Error = NodeError;
+
+    /// The checked samples and the nominal engagement [s_in, s_out, max depth] (m).
+    fn ready_report(&self) -> ReadyReport {
+        let e = self.check.engagement;
+        ReadyReport {
+            checked_samples: self.check.checked_samples,
+            engagement: Some([e.s_in, e.s_out, e.max_depth_m]),
+        }
+    }
 
     fn run<T: Transport>(
         &mut self,

@@ -184,7 +184,7 @@ impl CuttingCoefficients {
     /// Al6082 with carbide: shear coefficients 733.5 / 346.5 / 127.9 MPa from the paper's Table 1 (inverse
     /// identification). The paper gives no edge coefficients; K_te/K_re/K_ae = 13 / 10 / 2.8 N/mm come from a
     /// *different* published calibration of Al6082-T6 with carbide, dry (whose own shear coefficients were
-    /// 631 / 99 / 273 MPa) — see `shared/reference/tx200-and-case-data.md`, "Al6082 cutting data".
+    /// 631 / 99 / 273 MPa) — see `docs/case-data.md`, "Al6082 cutting coefficients".
     /// Replace them when a consistent calibration is available.
     pub fn al6082_paper() -> Self {
         Self::from_mpa_n_per_mm(733.5, 346.5, 127.9, 13.0, 10.0, 2.8)
@@ -199,16 +199,6 @@ impl CuttingCoefficients {
             kte: kte * 1e3,
             kre: kre * 1e3,
             kae: kae * 1e3,
-        }
-    }
-
-    /// Same shear coefficients, no edge force.
-    pub fn without_edge(self) -> Self {
-        Self {
-            kte: 0.0,
-            kre: 0.0,
-            kae: 0.0,
-            ..self
         }
     }
 

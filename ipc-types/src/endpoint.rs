@@ -95,6 +95,9 @@ pub enum CosimError {
         exit_code: u32,
         reason: String,
     },
+    /// A peer refused the job in the handshake: one of the checks it owns failed (exit code 2).
+    #[error("{} refused the job: {reason}", peer.process_name())]
+    PeerRejected { peer: Role, reason: String },
     /// A message broke the contract.
     #[error("protocol error from {peer} at step {step}: {reason}")]
     Protocol {
@@ -128,6 +131,10 @@ impl CosimError {
         match self {
             CosimError::Interrupted => exit_code::INTERRUPTED,
             CosimError::PeerAborted { exit_code: 130, .. } => exit_code::INTERRUPTED,
+            // A peer that found bad input: the whole set exits as it does.
+            CosimError::PeerAborted { exit_code: 2, .. } | CosimError::PeerRejected { .. } => {
+                exit_code::BAD_INPUT
+            }
             _ => exit_code::RUN_FAILED,
         }
     }
@@ -501,10 +508,13 @@ impl<T: Transport> Endpoint<T> {
         })
     }
 
-    /// Handshake, optimiser side: send Hello every `every` until both peers answered Ready.
-    pub fn handshake(&mut self, every: Duration) -> Result<(), CosimError> {
+    /// Handshake, optimiser side: send Hello every `every` until both peers answered Ready; returns their
+    /// reports (robot, cutter). A peer that answers with an abort of exit code 2 refused the job
+    /// ([`CosimError::PeerRejected`], its reason the located error of its own check).
+    pub fn handshake(&mut self, every: Duration) -> Result<[ReadyReport; 2], CosimError> {
         let start = Instant::now();
         let mut ready = [false; 2];
+        let mut reports = [ReadyReport::default(); 2];
         let peers = [Role::Robot, Role::Cutter];
         loop {
             let h = self.header(0, 0.0);
@@ -519,14 +529,32 @@ impl<T: Transport> Endpoint<T> {
                 if self.interrupted() {
                     return Err(CosimError::Interrupted);
                 }
-                self.pump()?;
+                self.pump().map_err(|e| match e {
+                    CosimError::PeerAborted {
+                        peer,
+                        exit_code: 2,
+                        reason,
+                    } => CosimError::PeerRejected { peer, reason },
+                    e => e,
+                })?;
                 let mut i = 0;
                 while i < self.status.len() {
                     let m = self.status[i];
                     if let Some(k) = peers.iter().position(|p| *p as u32 == m.header.sender) {
                         check_header(&m.header, peers[k])?;
                         if m.kind() == Some(StatusKind::Ready) {
+                            if let Some(f) = m.first_non_finite() {
+                                return Err(proto(
+                                    peers[k],
+                                    0,
+                                    format!("status field {f} is not finite"),
+                                ));
+                            }
                             ready[k] = true;
+                            reports[k] = ReadyReport {
+                                checked_samples: m.checked_samples,
+                                engagement: m.engagement(),
+                            };
                         }
                         self.status.remove(i);
                         continue;
@@ -534,7 +562,7 @@ impl<T: Transport> Endpoint<T> {
                     i += 1;
                 }
                 if ready.iter().all(|r| *r) {
-                    return Ok(());
+                    return Ok(reports);
                 }
                 self.transport.wait(every.min(Duration::from_millis(10)))?;
             }
@@ -643,6 +671,27 @@ pub trait StepLoop {
         ep: &mut Endpoint<T>,
         start: &Control,
     ) -> Result<u64, Self::Error>;
+
+    /// The report of the checks this process ran on the job, sent with Ready (default: none).
+    fn ready_report(&self) -> ReadyReport {
+        ReadyReport::default()
+    }
+}
+
+/// A peer whose checks refused the job: wait for the optimiser's first command (the handshake), answer it with
+/// an abort of exit code 2 carrying `reason` (the located error), and return the error to exit with. The
+/// optimiser reports it as [`CosimError::PeerRejected`].
+pub fn refuse<T: Transport>(ep: &mut Endpoint<T>, reason: &str) -> CosimError {
+    // Waiting first makes sure the optimiser listens: an abort published before it subscribed would be lost.
+    let r = ep.recv_control(Phase::Startup);
+    ep.send_abort(exit_code::BAD_INPUT, reason);
+    match r {
+        Ok(_) | Err(CosimError::PeerTimeout { .. }) => CosimError::PeerRejected {
+            peer: ep.role(),
+            reason: reason.to_string(),
+        },
+        Err(e) => e,
+    }
 }
 
 /// The control loop of a peer process: answer the handshake, run each announced run, acknowledge its end,
@@ -656,9 +705,13 @@ pub fn serve<T: Transport, L: StepLoop>(ep: &mut Endpoint<T>, l: &mut L) -> Resu
         phase = Phase::Idle;
         match c.kind() {
             Some(ControlKind::Hello) => {
+                let report = l.ready_report();
                 let st = Status {
                     header: ep.header(0, 0.0),
                     kind: StatusKind::Ready as u32,
+                    has_engagement: u32::from(report.engagement.is_some()),
+                    checked_samples: report.checked_samples,
+                    engagement: report.engagement.unwrap_or_default(),
                     ..Default::default()
                 };
                 ep.send(&Message::Status(st))?;

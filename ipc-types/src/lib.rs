@@ -45,17 +45,22 @@
 //! `<prefix>/status`, `<prefix>/abort` (publish-subscribe) and `<prefix>/wake/<role>` (events), where the prefix is
 //! unique per launched process set (see [`names`]).
 //!
-//! The job file schema shared by all processes lives in [`job`]: it is the other half of the contract.
+//! # Checks before the first step
+//! Each process checks the part of the job it owns before the first step and reports through the handshake
+//! ([`Status`] `Ready` carries a [`ReadyReport`]; a refusal is an [`Abort`] of exit code 2 with the located
+//! error, [`process::refuse_peer`]), so a swapped-in robot or cutter answers for itself.
+//!
+//! The job file schema shared by all processes is the `job` crate (nested in this folder), not part of this
+//! contract crate: the contract knows nothing of TOML, G-code or trajectories.
 
 pub mod csv;
 pub mod endpoint;
-pub mod job;
 pub mod messages;
 pub mod names;
 pub mod process;
 pub mod transport;
 
-pub use endpoint::{exit_code, serve, CosimError, Endpoint, Phase, StepLoop, WaitConfig};
+pub use endpoint::{exit_code, refuse, serve, CosimError, Endpoint, Phase, StepLoop, WaitConfig};
 pub use messages::*;
 pub use names::{Channel, Role};
 pub use transport::{inproc, iox, Message, PeerLiveness, Transport, TransportError};

@@ -13,7 +13,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the message schema; peers refuse messages of another version.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Common header of every message.
 #[repr(C)]
@@ -158,16 +158,27 @@ pub enum StatusKind {
 }
 
 /// Per-process status / acknowledgement (robot and cutter → optimiser).
+///
+/// `Ready` is also the peer's report of the checks it ran on the job before the first step (each process checks
+/// what it owns: the robot its reach along the path, the cutter the tool's engagement with the stock). A peer
+/// whose checks refuse the job answers Hello with an [`Abort`] of exit code 2 instead, its text the located
+/// error (`file:line: key = value is invalid: allowed …`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vm::Status.v1")]
+#[type_name("vm::Status.v2")]
 pub struct Status {
     pub header: Header,
     /// [`StatusKind`] as u32.
     pub kind: u32,
-    pub _reserved: u32,
-    /// Steps processed in the current run.
+    /// Ready: 1 when [`Self::engagement`] holds the sender's nominal engagement (a cutter), else 0.
+    pub has_engagement: u32,
+    /// Steps processed in the current run (RunDone).
     pub steps_done: u64,
+    /// Ready: number of path samples the sender checked before answering (0: it checked none).
+    pub checked_samples: u64,
+    /// Ready from a cutter: where the nominal tool meets the initial stock along the job's nominal path,
+    /// [s_in, s_out] of the abscissa s (m), and the largest axial depth of engaged material (m).
+    pub engagement: [f64; 3],
 }
 
 impl Status {
@@ -179,15 +190,29 @@ impl Status {
             _ => None,
         }
     }
+
+    /// The nominal engagement [s_in, s_out, depth] (m) a cutter reported with Ready.
+    pub fn engagement(&self) -> Option<[f64; 3]> {
+        (self.has_engagement == 1).then_some(self.engagement)
+    }
+}
+
+/// What a peer reports with its Ready answer: the outcome of the checks it ran on the job.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReadyReport {
+    /// Number of path samples checked.
+    pub checked_samples: u64,
+    /// Nominal engagement [s_in, s_out, depth] (m), from a cutter.
+    pub engagement: Option<[f64; 3]>,
 }
 
 /// Length of the text carried by an [`Abort`].
-pub const ABORT_TEXT_LEN: usize = 240;
+pub const ABORT_TEXT_LEN: usize = 1000;
 
 /// A process gives up (failure or interruption); every process listens (all → all).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("vm::Abort.v1")]
+#[type_name("vm::Abort.v2")]
 pub struct Abort {
     pub header: Header,
     /// Exit code the sender will use: 1 run failed, 2 bad input, 130 interrupted.
@@ -295,7 +320,13 @@ impl Finite for Control {
 
 impl Finite for Status {
     fn first_non_finite(&self) -> Option<&'static str> {
-        (!self.header.time.is_finite()).then_some("time")
+        if !self.header.time.is_finite() {
+            Some("time")
+        } else if bad3(&self.engagement) {
+            Some("engagement")
+        } else {
+            None
+        }
     }
 }
 
@@ -305,6 +336,6 @@ const _: () = assert!(core::mem::size_of::<Setpoint>() == 32 + 8 * (3 + 4 + 3 * 
 const _: () = assert!(core::mem::size_of::<TcpState>() == 32 + 8 * (3 + 4 + 3 + 3));
 const _: () = assert!(core::mem::size_of::<MillingForce>() == 32 + 8 * 6 + 8 + 16);
 const _: () = assert!(core::mem::size_of::<Control>() == 32 + 8 + 16);
-const _: () = assert!(core::mem::size_of::<Status>() == 32 + 8 + 8);
+const _: () = assert!(core::mem::size_of::<Status>() == 32 + 8 + 8 + 8 + 3 * 8);
 const _: () = assert!(core::mem::size_of::<Abort>() == 32 + 8 + ABORT_TEXT_LEN);
 const _: () = assert!(core::mem::align_of::<Setpoint>() == 8);

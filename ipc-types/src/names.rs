@@ -41,6 +41,11 @@ impl Role {
         }
     }
 
+    /// Name of the role's binary (`robot-proc`, …), used in messages.
+    pub fn process_name(self) -> String {
+        format!("{}-proc", self.name())
+    }
+
     /// Index 0..3.
     pub fn index(self) -> usize {
         self as usize - 1

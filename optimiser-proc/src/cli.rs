@@ -1,8 +1,12 @@
 //! Command line of optimiser-proc.
 
 use std::path::PathBuf;
+use std::time::Duration;
 
 use clap::{Parser, Subcommand};
+use ipc_types::WaitConfig;
+use job::{Job, Stage};
+use optimiser_proc::config::RunSettings;
 
 /// Optimiser process of the virtual-machining co-simulation: plans the commanded trajectory of a job, streams
 /// setpoints to the robot, records the TCP error and milling forces every step, and writes the results.
@@ -16,55 +20,69 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// How the optimiser joins a process set (robot-proc and cutter-proc started with the same prefix and job).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ConnectArgs {
+    /// Job file (TOML) shared by the process set.
+    #[arg(long)]
+    pub job: PathBuf,
+    /// Service prefix of the process set.
+    #[arg(long)]
+    pub prefix: String,
+    /// Deadline for a peer's message during a run (s).
+    #[arg(long, default_value_t = 5.0)]
+    pub deadline_s: f64,
+    /// Deadline for the peers to answer the handshake, their checks of the job included (s).
+    #[arg(long, default_value_t = 30.0)]
+    pub startup_s: f64,
+    /// Busy-poll time before blocking on the wake event (µs); the optimiser is off the critical path.
+    #[arg(long, default_value_t = 0)]
+    pub spin_us: u64,
+}
+
+/// Options of `run` beyond the connection.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// Results folder (created).
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Last stage to run.
+    #[arg(long, value_enum, default_value_t = Stage::Optimised)]
+    pub until: Stage,
+    /// Moving-average window(s) of the troubled-area detection (ms of trajectory time). Several values run the
+    /// window-size study (paper §3): one feedrate optimisation per window, tabulated in window_study.csv; the
+    /// best becomes the optimised stage.
+    #[arg(long, value_delimiter = ',', default_value = "100")]
+    pub windows_ms: Vec<f64>,
+    /// Feed bounds of the local levels as fractions of the nominal feed: lo,hi.
+    #[arg(long, value_delimiter = ',', default_value = "0.5,1.5")]
+    pub feed_bounds: Vec<f64>,
+    /// Objective evaluations allowed to Nelder–Mead.
+    #[arg(long, default_value_t = 16)]
+    pub max_evaluations: usize,
+    /// Weight of the cycle time in the feedrate objective, f = e_acc·(1 + w·(T/T_comp − 1)); 0 = the paper's.
+    #[arg(long, default_value_t = 0.0)]
+    pub cycle_time_weight: f64,
+}
+
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Drive a co-simulation (robot-proc and cutter-proc started with the same prefix and job).
+    /// Drive the correction workflow over a process set.
     Run {
-        /// Job file (TOML) shared by the process set.
-        #[arg(long)]
-        job: PathBuf,
-        /// Service prefix of the process set.
-        #[arg(long)]
-        prefix: String,
-        /// Results folder (created).
-        #[arg(long, default_value = "results")]
-        out: PathBuf,
-        /// Deadline for a peer's message during a run (s).
-        #[arg(long, default_value_t = 5.0)]
-        deadline_s: f64,
-        /// Deadline for the peers to answer the handshake (s).
-        #[arg(long, default_value_t = 30.0)]
-        startup_s: f64,
-        /// Busy-poll time before blocking on the wake event (µs); the optimiser is off the critical path.
-        #[arg(long, default_value_t = 0)]
-        spin_us: u64,
-        /// No progress output.
-        #[arg(long)]
-        quiet: bool,
-        /// Last stage to run: initial, compensated or optimised.
-        #[arg(long, default_value = "optimised")]
-        until: String,
-        /// Moving-average window(s) of the troubled-area detection (ms of trajectory time). Several values run the
-        /// window-size study (paper §3): one feedrate optimisation per window, tabulated in window_study.csv; the
-        /// best becomes the optimised stage.
-        #[arg(long, value_delimiter = ',', default_value = "100")]
-        windows_ms: Vec<f64>,
-        /// Feed bounds of the local levels as fractions of the nominal feed: lo,hi.
-        #[arg(long, value_delimiter = ',', default_value = "0.5,1.5")]
-        feed_bounds: Vec<f64>,
-        /// Objective evaluations allowed to Nelder–Mead.
-        #[arg(long, default_value_t = 16)]
-        max_evaluations: usize,
-        /// Weight of the cycle time in the feedrate objective, f = e_acc·(1 + w·(T/T_comp − 1)); 0 = the paper's.
-        #[arg(long, default_value_t = 0.0)]
-        cycle_time_weight: f64,
+        #[command(flatten)]
+        connect: ConnectArgs,
+        #[command(flatten)]
+        run: RunArgs,
     },
-    /// Validate a job (schema, ranges, reachability) without running anything.
+    /// Check a job with the whole process set, without running a step: the job file and its trajectory here,
+    /// the robot's reach and the cutter's engagement in those processes (each reports in the handshake).
     Check {
-        /// Job file (TOML).
-        #[arg(long)]
-        job: PathBuf,
+        #[command(flatten)]
+        connect: ConnectArgs,
     },
     /// Write the job's setpoints as CSV (input of `robot-proc standalone`).
     Setpoints {
@@ -75,4 +93,73 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+impl ConnectArgs {
+    /// Receive timing, after checking the prefix and the deadlines (the message of a bad value on `Err`).
+    pub fn wait(&self) -> Result<WaitConfig, String> {
+        ipc_types::names::validate_prefix(&self.prefix)?;
+        for (name, v) in [
+            ("--deadline-s", self.deadline_s),
+            ("--startup-s", self.startup_s),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 3600.0) {
+                return Err(format!("{name} {v} outside (0, 3600] s"));
+            }
+        }
+        Ok(WaitConfig {
+            deadline: Duration::from_secs_f64(self.deadline_s),
+            startup_deadline: Duration::from_secs_f64(self.startup_s),
+            spin: Duration::from_micros(self.spin_us),
+            ..Default::default()
+        })
+    }
+}
+
+impl RunArgs {
+    /// Check every option (the message of a bad value on `Err`).
+    pub fn validate(&self) -> Result<(), String> {
+        let w = self.cycle_time_weight;
+        if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
+            return Err(format!("--cycle-time-weight {w}: allowed 0..=100"));
+        }
+        let windows = &self.windows_ms;
+        if windows.is_empty()
+            || windows
+                .iter()
+                .any(|w| !(w.is_finite() && *w >= 0.0 && *w <= 10_000.0))
+        {
+            return Err(format!(
+                "--windows-ms {windows:?}: each window must be in [0, 10000] ms"
+            ));
+        }
+        let b = &self.feed_bounds;
+        if b.len() != 2 || !(b[0] > 0.0 && b[0] <= 1.0 && b[1] >= 1.0 && b[1] <= 5.0 && b[0] < b[1])
+        {
+            return Err(format!(
+                "--feed-bounds {b:?}: need lo,hi with 0 < lo ≤ 1 ≤ hi ≤ 5 and lo < hi"
+            ));
+        }
+        if !(1..=10_000).contains(&self.max_evaluations) {
+            return Err(format!(
+                "--max-evaluations {}: allowed 1..=10000",
+                self.max_evaluations
+            ));
+        }
+        Ok(())
+    }
+
+    /// The run's settings for `job` (options checked by [`Self::validate`]).
+    pub fn settings(&self, job: &Job) -> RunSettings {
+        let windows: Vec<f64> = self.windows_ms.iter().map(|w| w * 1e-3).collect();
+        let b = &self.feed_bounds;
+        RunSettings::new(
+            job,
+            self.until,
+            &windows,
+            [b[0], b[1]],
+            self.max_evaluations,
+            self.cycle_time_weight,
+        )
+    }
 }

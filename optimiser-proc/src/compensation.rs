@@ -1,5 +1,5 @@
 //! Offline path compensation by iterative mirroring (the "path modification" step of the paper's Fig. 1;
-//! its ref. [24], the modified mirroring approach).
+//! its ref. \[24\], the modified mirroring approach).
 //!
 //! After a co-simulation, the error at each path node H_i is read from the run: e_i = e(s_i), the error
 //! e = nominal − actual of the step whose commanded abscissa passes s_i (linear interpolation in s over the
@@ -59,7 +59,7 @@ impl Default for CompensationParams {
 /// Error vector of a run interpolated at abscissae `s_nodes` (m). Only samples where s strictly increases are
 /// used (the standstill at the ends carries no information on the path); nodes outside the covered range take
 /// the nearest sample's error.
-pub fn errors_at(s_nodes: &[f64], recs: &[StepRecord]) -> Vec<Vector3<f64>> {
+fn errors_at(s_nodes: &[f64], recs: &[StepRecord]) -> Vec<Vector3<f64>> {
     let mut s = Vec::with_capacity(recs.len());
     let mut e = Vec::with_capacity(recs.len());
     for r in recs {
@@ -89,7 +89,7 @@ pub fn errors_at(s_nodes: &[f64], recs: &[StepRecord]) -> Vec<Vector3<f64>> {
 
 /// Centred moving average of node values over `width` in s (nodes are evenly spaced or nearly so; the window
 /// shrinks symmetrically at the path ends).
-pub fn smooth_in_s(s_nodes: &[f64], v: &[Vector3<f64>], width: f64) -> Vec<Vector3<f64>> {
+fn smooth_in_s(s_nodes: &[f64], v: &[Vector3<f64>], width: f64) -> Vec<Vector3<f64>> {
     if width <= 0.0 {
         return v.to_vec();
     }

@@ -5,8 +5,8 @@
 use std::time::Duration;
 
 use ipc_types::{
-    Control, ControlKind, CosimError, Endpoint, Message, MillingForce, Phase, Role, Setpoint,
-    StatusKind, TcpState, Transport, DEFAULT_SETPOINT_WINDOW,
+    Control, ControlKind, CosimError, Endpoint, Message, MillingForce, Phase, ReadyReport, Role,
+    Setpoint, StatusKind, TcpState, Transport, DEFAULT_SETPOINT_WINDOW,
 };
 
 /// What one run produced, step by step.
@@ -23,19 +23,33 @@ pub struct RunTrace {
 /// A connected co-simulation seen from the optimiser.
 pub struct Cosim<T: Transport> {
     ep: Endpoint<T>,
+    /// What the robot and the cutter reported with their Ready answers.
+    reports: [ReadyReport; 2],
     window: u64,
     next_run_id: u64,
 }
 
 impl<T: Transport> Cosim<T> {
-    /// Handshake with the robot and the cutter.
+    /// Handshake with the robot and the cutter; each has checked the job it owns by then (a refusal is
+    /// [`CosimError::PeerRejected`]).
     pub fn connect(mut ep: Endpoint<T>) -> Result<Self, CosimError> {
-        ep.handshake(Duration::from_millis(50))?;
+        let reports = ep.handshake(Duration::from_millis(50))?;
         Ok(Self {
             ep,
+            reports,
             window: DEFAULT_SETPOINT_WINDOW,
             next_run_id: 1,
         })
+    }
+
+    /// The reports of the robot's and the cutter's checks of the job, in that order.
+    pub fn reports(&self) -> &[ReadyReport; 2] {
+        &self.reports
+    }
+
+    /// The cutter's nominal engagement [s_in, s_out, depth] (m), if it reported one.
+    pub fn engagement(&self) -> Option<[f64; 3]> {
+        self.reports[1].engagement
     }
 
     /// The endpoint (for aborts on failure).

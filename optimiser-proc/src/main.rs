@@ -7,18 +7,18 @@ use std::time::Duration;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use ipc_types::job::Job;
-use ipc_types::process::{abort_peers, init_tracing, interrupt_flag, print_error};
-use ipc_types::{exit_code, iox::IoxTransport, CosimError, Endpoint, Role, WaitConfig};
+use ipc_types::process::{abort_peers, print_error};
+use ipc_types::{exit_code, iox::IoxTransport, CosimError, Endpoint, Role};
+use job::peer::{init_tracing, interrupt_flag};
+use job::{Job, JobSource, Stage};
+use optimiser_proc::config::RunSettings;
 use optimiser_proc::record::write_file;
-use optimiser_proc::stages::{
-    prepare_trajectory, stages_table, window_study_table, StageError, Summary, Workflow,
-    WorkflowParams,
-};
-use optimiser_proc::workflow::prepare;
+use optimiser_proc::workflow::summary::{stages_table, window_study_table, Summary};
+use optimiser_proc::workflow::{prepare_trajectory, StageError, Workflow};
 use optimiser_proc::Cosim;
+use trajectory::Trajectory;
 
-use cli::{Cli, Command};
+use cli::{Cli, Command, ConnectArgs, RunArgs};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -32,33 +32,16 @@ fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
 
 fn real_main(cli: Cli) -> i32 {
     match cli.command {
-        Command::Check { job } => {
-            match Job::load(&job).and_then(|(j, src)| prepare(&j, &src).map(|p| (j, p))) {
-                Ok((j, plan)) => {
-                    println!(
-                        "{}: ok ({} steps of {} s, feed {:.2} mm/s, reachable)",
-                        job.display(),
-                        plan.setpoints.len(),
-                        j.dt(),
-                        j.feed_rate() * 1e3
-                    );
-                    exit_code::OK
-                }
-                Err(e) => fail(None, exit_code::BAD_INPUT, &e),
-            }
-        }
+        Command::Check { connect } => match connect_set(&connect) {
+            Ok((job, src, traj, cosim)) => report_check(&job, &src, &traj, cosim),
+            Err(code) => code,
+        },
         Command::Setpoints { job, out } => {
-            let plan = match Job::load(&job).and_then(|(j, src)| prepare(&j, &src)) {
-                Ok(p) => p,
+            let plan = match Job::load(&job).and_then(|(j, src)| prepare_trajectory(&j, &src)) {
+                Ok((_, p)) => p,
                 Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
             };
-            let mut text = String::from(ipc_types::csv::SETPOINT_COLUMNS);
-            text.push('\n');
-            for sp in &plan.setpoints {
-                text.push_str(&ipc_types::csv::setpoint_row(sp));
-                text.push('\n');
-            }
-            match write_file(&out, &text) {
+            match write_file(&out, &plan.setpoints_csv()) {
                 Ok(()) => exit_code::OK,
                 Err(e) => {
                     eprintln!("optimiser-proc: error: cannot write {}: {e}", out.display());
@@ -66,119 +49,24 @@ fn real_main(cli: Cli) -> i32 {
                 }
             }
         }
-        Command::Run {
-            job,
-            prefix,
-            out,
-            deadline_s,
-            startup_s,
-            spin_us,
-            quiet,
-            until,
-            windows_ms,
-            feed_bounds,
-            max_evaluations,
-            cycle_time_weight,
-        } => {
-            if !(cycle_time_weight.is_finite() && (0.0..=100.0).contains(&cycle_time_weight)) {
-                eprintln!("optimiser-proc: error: --cycle-time-weight {cycle_time_weight}: allowed 0..=100");
-                return exit_code::BAD_INPUT;
-            }
-            if windows_ms.is_empty()
-                || windows_ms
-                    .iter()
-                    .any(|w| !(w.is_finite() && *w >= 0.0 && *w <= 10_000.0))
-            {
-                eprintln!("optimiser-proc: error: --windows-ms {windows_ms:?}: each window must be in [0, 10000] ms");
-                return exit_code::BAD_INPUT;
-            }
-            if feed_bounds.len() != 2
-                || !(feed_bounds[0] > 0.0
-                    && feed_bounds[0] <= 1.0
-                    && feed_bounds[1] >= 1.0
-                    && feed_bounds[1] <= 5.0
-                    && feed_bounds[0] < feed_bounds[1])
-            {
-                eprintln!("optimiser-proc: error: --feed-bounds {feed_bounds:?}: need lo,hi with 0 < lo ≤ 1 ≤ hi ≤ 5 and lo < hi");
-                return exit_code::BAD_INPUT;
-            }
-            if !(1..=10_000).contains(&max_evaluations) {
-                eprintln!(
-                    "optimiser-proc: error: --max-evaluations {max_evaluations}: allowed 1..=10000"
-                );
-                return exit_code::BAD_INPUT;
-            }
-            let mut fp = optimiser_proc::stages::FeedrateParams {
-                bounds: [feed_bounds[0], feed_bounds[1]],
-                cycle_time_weight,
-                ..Default::default()
-            };
-            fp.nelder_mead.max_evaluations = max_evaluations;
-            let windows: Vec<f64> = windows_ms.iter().map(|w| w * 1e-3).collect();
-            if let Err(e) = ipc_types::names::validate_prefix(&prefix) {
+        Command::Run { connect, run } => {
+            // The options are checked before the job is even read, so that a bad flag is named first.
+            if let Err(e) = run.validate() {
                 eprintln!("optimiser-proc: error: {e}");
                 return exit_code::BAD_INPUT;
             }
-            for (name, v) in [("--deadline-s", deadline_s), ("--startup-s", startup_s)] {
-                if !(v.is_finite() && v > 0.0 && v <= 3600.0) {
-                    eprintln!("optimiser-proc: error: {name} {v} outside (0, 3600] s");
-                    return exit_code::BAD_INPUT;
-                }
-            }
-            let flag = match interrupt_flag() {
-                Ok(f) => f,
-                Err(e) => {
-                    eprintln!("optimiser-proc: error: {e}");
-                    return exit_code::RUN_FAILED;
-                }
-            };
-            let stages = ["initial", "compensated", "optimised"];
-            let Some(last) = stages.iter().position(|s| *s == until) else {
-                eprintln!("optimiser-proc: error: --until {until:?}: allowed initial, compensated, optimised");
-                return exit_code::BAD_INPUT;
-            };
-            let job_file = job.display().to_string();
-            let (job, traj) = match Job::load(&job)
-                .and_then(|(j, src)| prepare_trajectory(&j, &src).map(|p| (j, p.0)))
-            {
+            let (job, src, traj, mut cosim) = match connect_set(&connect) {
                 Ok(x) => x,
-                Err(e) => return fail(Some(&prefix), exit_code::BAD_INPUT, &e),
+                Err(code) => return code,
             };
-            let transport = match IoxTransport::new(&prefix, Role::Optimiser) {
-                Ok(t) => t,
-                Err(e) => return fail(None, exit_code::RUN_FAILED, &e),
-            };
-            let wait = WaitConfig {
-                deadline: Duration::from_secs_f64(deadline_s),
-                startup_deadline: Duration::from_secs_f64(startup_s),
-                spin: Duration::from_micros(spin_us),
-                ..Default::default()
-            };
-            let ep = Endpoint::new(transport, wait).with_interrupt(flag);
-            let mut cosim = match Cosim::connect(ep) {
-                Ok(c) => c,
-                Err(e) => {
-                    let code = e.exit_code();
-                    print_error("optimiser-proc", &e);
-                    abort_peers(&prefix, Role::Optimiser, code, &format!("optimiser: {e}"));
-                    return code;
-                }
-            };
-            let mut params = WorkflowParams::from_job(&job);
-            params.compensate = last >= 1;
-            params.optimise = last >= 2;
-            let opts = RunOptions {
-                params,
-                quiet,
-                feedrate: fp,
-                windows,
-            };
-            let result = run_stages(&mut cosim, &job_file, &job, &traj, &out, &opts);
+            let settings = run.settings(&job);
+            let job_file = src.file.clone();
+            let result = run_stages(&mut cosim, &job_file, &job, &traj, &run, &settings);
             match result {
                 Ok(summary) => {
                     print!("{}", window_study_table(&summary));
                     print!("{}", stages_table(&summary));
-                    println!("results in {}", out.display());
+                    println!("results in {}", run.out.display());
                     match cosim.shutdown() {
                         Ok(()) => exit_code::OK,
                         Err(e) => fail(None, exit_code::RUN_FAILED, &e),
@@ -199,39 +87,85 @@ fn real_main(cli: Cli) -> i32 {
     }
 }
 
-/// What `run` does beyond the job.
-struct RunOptions {
-    params: WorkflowParams,
-    quiet: bool,
-    feedrate: optimiser_proc::stages::FeedrateParams,
-    windows: Vec<f64>,
+/// Load the job, build its trajectory and join the process set: after the handshake the robot and the cutter
+/// have checked the job they own. Every failure is printed and the peers told; `Err` carries the exit code.
+fn connect_set(c: &ConnectArgs) -> Result<(Job, JobSource, Trajectory, Cosim<IoxTransport>), i32> {
+    let wait = c.wait().map_err(|e| {
+        eprintln!("optimiser-proc: error: {e}");
+        exit_code::BAD_INPUT
+    })?;
+    let flag = interrupt_flag().map_err(|e| {
+        eprintln!("optimiser-proc: error: {e}");
+        exit_code::RUN_FAILED
+    })?;
+    let (job, src, traj) = Job::load(&c.job)
+        .and_then(|(j, src)| prepare_trajectory(&j, &src).map(|(t, _)| (j, src, t)))
+        .map_err(|e| fail(Some(&c.prefix), exit_code::BAD_INPUT, &e))?;
+    job.warn_program();
+    let transport = IoxTransport::new(&c.prefix, Role::Optimiser)
+        .map_err(|e| fail(None, exit_code::RUN_FAILED, &e))?;
+    let ep = Endpoint::new(transport, wait).with_interrupt(flag);
+    let cosim = Cosim::connect(ep).map_err(|e| {
+        let code = e.exit_code();
+        print_error("optimiser-proc", &e);
+        // A peer that refused or aborted told the others already.
+        if !matches!(
+            e,
+            CosimError::PeerRejected { .. } | CosimError::PeerAborted { .. }
+        ) {
+            abort_peers(&c.prefix, Role::Optimiser, code, &format!("optimiser: {e}"));
+        }
+        code
+    })?;
+    Ok((job, src, traj, cosim))
 }
 
-/// The stages up to `params`' last one, with progress lines on stderr.
+/// `check`: what each process found, then shut the set down.
+fn report_check(job: &Job, src: &JobSource, traj: &Trajectory, cosim: Cosim<IoxTransport>) -> i32 {
+    let [robot, cutter] = *cosim.reports();
+    println!(
+        "{}: ok\n  job: {} steps of {} s, path {:.1} mm, feed {:.2} mm/s",
+        src.file,
+        (traj.duration() / job.dt()).ceil() as u64 + 1,
+        job.dt(),
+        traj.path.length() * 1e3,
+        job.feed_rate() * 1e3
+    );
+    println!(
+        "  robot-proc: reachable ({} path samples checked)",
+        robot.checked_samples
+    );
+    match cutter.engagement {
+        Some([a, b, d]) => println!(
+            "  cutter-proc: tool meets the stock over s = {:.3} .. {:.3} mm, axial depth {:.3} mm",
+            a * 1e3,
+            b * 1e3,
+            d * 1e3
+        ),
+        None => println!("  cutter-proc: no engagement reported"),
+    }
+    match cosim.shutdown() {
+        Ok(()) => exit_code::OK,
+        Err(e) => fail(None, exit_code::RUN_FAILED, &e),
+    }
+}
+
+/// The stages up to the settings' last one, with progress lines on stderr.
 fn run_stages<T: ipc_types::Transport>(
     cosim: &mut Cosim<T>,
     job_file: &str,
     job: &Job,
     traj: &trajectory::Trajectory,
-    out: &std::path::Path,
-    opts: &RunOptions,
+    run: &RunArgs,
+    settings: &RunSettings,
 ) -> Result<Summary, StageError> {
-    let (params, quiet, windows) = (opts.params, opts.quiet, &opts.windows);
-    let mut fp = opts.feedrate;
+    let (params, quiet, windows) = (settings.workflow, run.quiet, &settings.windows);
+    let fp = settings.feedrate;
+    let out = &run.out;
     let mut wf = Workflow::new(cosim, job_file, job, out, params);
-    // A bar over the co-simulations, up to the most the stages may run (the mirroring and the Nelder–Mead
-    // search stop earlier when they no longer improve), with one line per co-simulation above it.
-    let per_window = if params.optimise {
-        fp.nelder_mead.max_evaluations * (1 + fp.recompensation_iterations)
-    } else {
-        0
-    };
-    let most =
-        1 + if params.compensate {
-            params.compensation.max_iterations
-        } else {
-            0
-        } + windows.len().max(1) * per_window;
+    // A bar over the co-simulations, up to the most the stages may run, with one line per co-simulation
+    // above it.
+    let most = settings.most_runs();
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -250,7 +184,7 @@ fn run_stages<T: ipc_types::Transport>(
         }
         let line = format!(
             "{:<12} #{:<3} cord {:8.1} µm  accumulated {:10.5} mm²  below threshold {:5.1} %  ({:.1} s)",
-            r.stage,
+            r.stage.name(),
             r.iteration,
             r.cord_error_um,
             r.accumulated_error_mm2,
@@ -266,27 +200,25 @@ fn run_stages<T: ipc_types::Transport>(
     });
     bar.set_message("initial run");
     let initial = wf.initial(traj)?;
-    let mut shown = vec![("initial", initial.clone())];
+    let mut shown = vec![(Stage::Initial, initial.clone())];
     if params.compensate {
         bar.set_message("path compensation (mirroring)");
         let comp = wf.compensated(&initial)?;
-        shown.push(("compensated", comp.clone()));
+        shown.push((Stage::Compensated, comp.clone()));
         if params.optimise {
             bar.set_message("feedrate optimisation in troubled areas");
-            fp.troubled.threshold = params.metrics.threshold_m;
             let opt = if windows.len() > 1 {
                 wf.window_study(&comp, &fp, windows)?.0
             } else {
-                fp.window = windows[0];
                 wf.optimised(&comp, &fp)?
             };
-            shown.push(("optimised", opt));
+            shown.push((Stage::Optimised, opt));
         }
     }
     bar.finish_and_clear();
     // The corrected program, once a correction stage ran.
-    if let [_, .., (name, last)] = shown.as_slice() {
-        wf.export(name, last)?;
+    if let [_, .., (stage, last)] = shown.as_slice() {
+        wf.export(*stage, last)?;
     }
     // (The figures were drawn after each stage.)
     wf.write_summary()?;

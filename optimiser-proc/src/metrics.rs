@@ -1,8 +1,7 @@
 //! Machining-error indices of one trajectory stage (paper §2.2 and §3): the cutting error
 //! e = nominal − actual TCP position (position only, as the paper does for linear paths), the cutting interval
 //! [t_m0, t_mf], the cord error (paper Eq. 6), the accumulated error (paper Eq. 7), the RMS error, the share of the
-//! path below the acceptance threshold and the distribution in 50 µm groups (Fig. 5), the gains of Table 2, and the
-//! centred moving average of ‖e‖ that detects the "troubled areas" of the feedrate stage (§2.2, Fig. 2).
+//! path below the acceptance threshold and the distribution in 50 µm groups (Fig. 5), and the gains of Table 2.
 //!
 //! Everything is computed in SI (m, s); the results of [`StageMetrics`] carry the unit in their field name
 //! (µm, mm², s, fractions 0..1).
@@ -31,10 +30,10 @@
 //! A run's own cutting interval depends on the run: a compensated path may graze the finished wall after the exit
 //! and so lengthen its interval, adding stations the other runs do not have, and the gains of Table 2 would then
 //! compare sums over different pieces of path. The workflow therefore evaluates every run of a job on the same
-//! s-range — the **nominal engagement** of the job (where the nominal tool meets the initial stock,
-//! `crate::engagement`) — with [`stage_metrics_in`] / [`station_errors_in`]: the stations are the s_k of that range
-//! covered by the run's samples (all samples of the run, in or out of cut, since the error of the path is what is
-//! measured there). The cord error (Eq. 6) stays defined on each run's own cutting interval, as in the paper.
+//! s-range — the **nominal engagement** of the job (where the nominal tool meets the initial stock, reported by
+//! cutter-proc in the handshake) — with [`stage_metrics_in`] / [`station_errors_in`]: the stations are the s_k of
+//! that range covered by the run's samples (all samples of the run, in or out of cut, since the error of the path
+//! is what is measured there). The cord error (Eq. 6) stays defined on each run's own cutting interval, as in the paper.
 //!
 //! # Standstill and non-increasing s
 //! The commanded abscissa s(t) may stay constant (dwell, start of a blend) or, in principle, step back. For the
@@ -42,10 +41,8 @@
 //! reaches a new s wins; later samples at the same or a smaller s are skipped), which makes ‖e‖(s) a function on an
 //! increasing abscissa. The skipped samples still count for the cord error, which is defined on time.
 //!
-//! # Moving average (troubled areas)
-//! [`moving_average_norm`] averages ‖e‖ over the time samples within ±window/2 of each sample (centred, window in
-//! seconds of trajectory time). At the ends the window is truncated to the samples that exist (no padding, no
-//! mirroring), so a constant signal stays constant up to the edges.
+//! The centred moving average of ‖e‖ that finds the troubled areas of the feedrate stage is
+//! [`crate::feedrate::centred_moving_average`].
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -54,8 +51,8 @@ use serde::{Deserialize, Serialize};
 /// nearly zero).
 pub const MAX_STATIONS: usize = 10_000_000;
 
-/// Relative tolerance used when deciding whether a station or a moving-average neighbour lies on an interval bound
-/// (absorbs the rounding of s = k·Δs and of t = i·dt).
+/// Relative tolerance used when deciding whether a station lies on an interval bound (absorbs the rounding of
+/// s = k·Δs).
 const BOUND_REL_TOL: f64 = 1e-9;
 
 /// One time sample of the cutting error.
@@ -94,16 +91,6 @@ pub enum MetricsError {
         index: usize,
         /// Which field (`t`, `s`, `error`, or `value`).
         field: &'static str,
-    },
-    /// Time decreases between two samples (the moving average needs t non-decreasing).
-    #[error("time decreases at sample {index}: t = {t} s after {t_prev} s")]
-    TimeNotMonotonic {
-        /// Index of the offending sample.
-        index: usize,
-        /// Time of the previous sample (s).
-        t_prev: f64,
-        /// Time of this sample (s).
-        t: f64,
     },
     /// The s-range of the cutting interval holds no station s_k = k·Δs.
     #[error(
@@ -603,59 +590,4 @@ impl Gains {
             && self.acc_vs_initial.is_none()
             && self.acc_vs_compensated.is_none()
     }
-}
-
-/// Centred moving average of ‖e‖ (m) over a window of `window_s` seconds of trajectory time, one value per sample:
-/// value_i = mean of ‖e_j‖ over the samples j with |t_j − t_i| ≤ window_s/2 (bound inclusive within a relative
-/// tolerance of 1e-9, so a window of an exact number of time steps takes the samples at both ends). Near the ends
-/// the window is truncated to the samples that exist (no padding). `window_s` = 0 returns ‖e‖ itself.
-/// Requires finite samples with t non-decreasing. O(n) with prefix sums; allocates the output only.
-pub fn moving_average_norm(
-    samples: &[ErrorSample],
-    window_s: f64,
-) -> Result<Vec<f64>, MetricsError> {
-    if !(window_s.is_finite() && window_s >= 0.0) {
-        return Err(MetricsError::InvalidParameter {
-            name: "window_s",
-            value: window_s,
-            reason: "must be finite and >= 0",
-        });
-    }
-    if samples.is_empty() {
-        return Ok(Vec::new());
-    }
-    check_finite(samples, 0, samples.len() - 1)?;
-    for (i, w) in samples.windows(2).enumerate() {
-        if w[1].t < w[0].t {
-            return Err(MetricsError::TimeNotMonotonic {
-                index: i + 1,
-                t_prev: w[0].t,
-                t: w[1].t,
-            });
-        }
-    }
-    let n = samples.len();
-    // prefix[i] = Σ_{j<i} ‖e_j‖.
-    let mut prefix = Vec::with_capacity(n + 1);
-    prefix.push(0.0);
-    let mut acc = 0.0;
-    for x in samples {
-        acc += x.error.norm();
-        prefix.push(acc);
-    }
-    let half = 0.5 * window_s;
-    let mut out = Vec::with_capacity(n);
-    let (mut lo, mut hi) = (0usize, 0usize); // window = [lo, hi)
-    for (i, x) in samples.iter().enumerate() {
-        let tol = BOUND_REL_TOL * half.max(x.t.abs() * 1e-6);
-        while samples[lo].t < x.t - half - tol {
-            lo += 1;
-        }
-        hi = hi.max(i + 1);
-        while hi < n && samples[hi].t <= x.t + half + tol {
-            hi += 1;
-        }
-        out.push((prefix[hi] - prefix[lo]) / (hi - lo) as f64);
-    }
-    Ok(out)
 }

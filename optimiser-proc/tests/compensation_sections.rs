@@ -4,10 +4,9 @@
 //! nodes where the window shrinks to zero); every other node keeps its previous displacement bit for bit, and the
 //! speed profile and the nominal path (the error reference) are untouched.
 
-use ipc_types::job::Job;
+use job::Job;
 use nalgebra::Vector3;
 use optimiser_proc::compensation::{mirror_in, CompensationParams};
-use optimiser_proc::plan::job_trajectory;
 use optimiser_proc::record::StepRecord;
 
 /// Error field e(s) = E0 + E1·s + Q·s² (m): linear interpolation between samples placed at the nodes is exact at
@@ -41,7 +40,7 @@ fn rec(t: f64, s: f64, e: Vector3<f64>) -> StepRecord {
 fn mirror_in_moves_exactly_the_nodes_inside_the_sections() {
     let jp = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/jobs/short.toml");
     let (job, _) = Job::load(&jp).unwrap();
-    let mut traj = job_trajectory(&job).unwrap();
+    let mut traj = job.try_trajectory().unwrap();
     let s: Vec<f64> = traj.path.node_abscissae().to_vec();
     let n = s.len();
     // 20 mm pass, nodes at most 1 mm apart (evenly): here 21 sections of 20/21 mm.

@@ -4,10 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
-use ipc_types::job::{Job, JobError};
+use job::{Job, JobError};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use optimiser_proc::plan::{job_trajectory, plan_from};
-use optimiser_proc::workflow::prepare;
+use optimiser_proc::plan::plan_from;
+use optimiser_proc::workflow::prepare_trajectory;
 
 fn jobs_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("jobs")
@@ -38,8 +38,8 @@ fn line_of(text: &str, prefix: &str) -> usize {
 fn gcode_job_plans_the_same_path_as_the_straight_job() {
     let (straight, _) = Job::load(&jobs_dir().join("paper-case.toml")).unwrap();
     let (gcode, src) = Job::load(&jobs_dir().join("paper-case-gcode.toml")).unwrap();
-    let a = job_trajectory(&straight).unwrap();
-    let b = job_trajectory(&gcode).unwrap();
+    let a = straight.try_trajectory().unwrap();
+    let b = gcode.try_trajectory().unwrap();
     // Hand value: 1532.44 − 1442.44 = 90 mm.
     let (la, lb) = (a.path.length(), b.path.length());
     assert!((la - 0.090).abs() < 1e-9, "straight length {la}");
@@ -56,7 +56,7 @@ fn gcode_job_plans_the_same_path_as_the_straight_job() {
     // The program's F2250 mm/min is the job's f_z·z·N = 37.5 mm/s: same profile, same setpoints.
     assert!((b.profile.feed() - 0.0375).abs() < 1e-12);
     let pa = plan_from(&a, straight.dt()).unwrap();
-    let pb = prepare(&gcode, &src).unwrap();
+    let (_, pb) = prepare_trajectory(&gcode, &src).unwrap();
     assert_eq!(pa.setpoints.len(), pb.setpoints.len());
     for (x, y) in pa.setpoints.iter().zip(&pb.setpoints) {
         let d = (Vector3::from(x.position) - Vector3::from(y.position)).norm();
@@ -66,15 +66,12 @@ fn gcode_job_plans_the_same_path_as_the_straight_job() {
             x.header.step
         );
     }
-    // The first/last point of the path and the default sliced band agree with the straight job; hand value of
-    // the band: stock top 306.07 − tip 304.07 = ap 2 mm, + 0.5 mm.
+    // The first/last point of the path agree with the straight job (the sliced band derived from them is
+    // cutter-proc's, checked there).
     let (ea, eb) = (straight.path_endpoints(), gcode.path_endpoints());
     for i in 0..3 {
         assert!((ea.0[i] - eb.0[i]).abs() < 1e-12 && (ea.1[i] - eb.1[i]).abs() < 1e-12);
     }
-    let h = cutter_proc::node::default_sliced_height(&gcode);
-    assert!((h - 2.5e-3).abs() < 1e-12, "sliced height {h}");
-    assert!((cutter_proc::node::default_sliced_height(&straight) - h).abs() < 1e-12);
 }
 
 #[test]
@@ -90,7 +87,7 @@ fn program_frame_is_placed_by_origin_and_rpy() {
     let nc = "G21 G90\nG0 X0 Y0 Z0\nG1 X20. F2250.\n";
     let file = scratch("yaw", &job_text, &[("yaw.nc", nc)]);
     let (job, _) = Job::load(&file).unwrap();
-    let traj = job_trajectory(&job).unwrap();
+    let traj = job.try_trajectory().unwrap();
     let l = traj.path.length();
     assert!((l - 0.020).abs() < 1e-9);
     for (s, hand) in [(0.0, [1.450, -0.010, 0.304]), (l, [1.450, 0.010, 0.304])] {
@@ -113,7 +110,7 @@ fn program_frame_is_placed_by_origin_and_rpy() {
     let nc = "G21 G90\nG0 X-15. Y3. Z-2.\nG1 X10. F2250.\nG1 Y8. Z-3.\n";
     let file = scratch("rpy", &job_text, &[("rpy.nc", nc)]);
     let (job, _) = Job::load(&file).unwrap();
-    let traj = job_trajectory(&job).unwrap();
+    let traj = job.try_trajectory().unwrap();
     let iso = Isometry3::from_parts(
         Translation3::new(1.45744, 0.0, 0.30607),
         UnitQuaternion::from_euler_angles(
@@ -134,16 +131,14 @@ fn program_frame_is_placed_by_origin_and_rpy() {
 #[test]
 fn plunge_program_keeps_the_depth_of_cut_and_its_feeds() {
     // Rapid above the entry, plunge in the air at F600, then the pass at F2250: the path starts 5 mm above
-    // the stock top, yet the default sliced band covers ap = 2 mm at the pass depth.
+    // the stock top and reaches the pass depth.
     let nc = "G21 G90 G17\nG0 X-15. Y0. Z5.\nG1 Z-2. F600.\nG1 X75. F2250.\nG0 Z5.\nM30\n";
     let file = scratch("plunge", &gcode_job_text(), &[("paper-case.nc", nc)]);
     let (job, src) = Job::load(&file).unwrap();
     let (start, end) = job.path_endpoints();
     assert!((start[2] - 0.31107).abs() < 1e-12 && (end[0] - 1.53244).abs() < 1e-12);
-    let h = cutter_proc::node::default_sliced_height(&job);
-    assert!((h - 2.5e-3).abs() < 1e-12, "sliced height {h}");
-    let plan = prepare(&job, &src).unwrap();
-    let traj = job_trajectory(&job).unwrap();
+    let (_, plan) = prepare_trajectory(&job, &src).unwrap();
+    let traj = job.try_trajectory().unwrap();
     // 7 mm plunge + 90 mm pass; the corner node stays on the path, the corner is rounded within the two
     // adjacent 1 mm sections (bisector tangent), which changes the length by a fraction of a section.
     let l = traj.path.length();
@@ -187,10 +182,13 @@ fn unsupported_word_names_program_file_and_line() {
         other => panic!("expected a parse error, got {other}"),
     }
     assert!(e.to_string().contains("paper-case.nc:4:"), "{e}");
-    // The binary refuses it with exit code 2 and the same location.
+    // The binary refuses it with exit code 2 and the same location (`setpoints` reads the job as `run` and
+    // `check` do, without joining a process set).
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_optimiser-proc"))
-        .args(["check", "--job"])
+        .args(["setpoints", "--job"])
         .arg(&file)
+        .arg("--out")
+        .arg(file.with_file_name("setpoints.csv"))
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -206,7 +204,7 @@ fn rapid_between_feed_moves_is_refused_with_its_line() {
     let nc = "G21 G90\nG0 X-15. Y0. Z-2.\nG1 X30. F2250.\nG0 X40.\nG1 X75.\n";
     let file = scratch("rapid", &gcode_job_text(), &[("paper-case.nc", nc)]);
     let (job, src) = Job::load(&file).unwrap();
-    let e = prepare(&job, &src).unwrap_err().to_string();
+    let e = prepare_trajectory(&job, &src).unwrap_err().to_string();
     let key_line = line_of(&src.text, "program =");
     assert!(
         e.contains(&format!("job.toml:{key_line}: path.program")),
@@ -242,21 +240,4 @@ fn missing_program_file_is_a_clear_error() {
         e.contains("no-such-program.nc") && e.contains("cannot read"),
         "{e}"
     );
-}
-
-#[test]
-fn unreachable_program_is_reported_before_any_simulation() {
-    // The same program 3 m further in x: beyond the TX200's 2.2 m reach.
-    let text = gcode_job_text().replace("[1457.44, 0.0, 306.07]", "[4457.44, 0.0, 306.07]");
-    let file = scratch("far", &text, &[]);
-    std::fs::copy(
-        jobs_dir().join("paper-case.nc"),
-        file.with_file_name("paper-case.nc"),
-    )
-    .unwrap();
-    let (job, src) = Job::load(&file).unwrap();
-    let e = prepare(&job, &src).unwrap_err().to_string();
-    let line = line_of(&text, "program =");
-    assert!(e.contains(&format!("job.toml:{line}: path.program")), "{e}");
-    assert!(e.contains("reaches"), "{e}");
 }

@@ -1,11 +1,10 @@
-//! Pins the error indices of `optimiser_proc::metrics` (paper Eqs. 6–7, Fig. 5, Table 2, moving average) on
+//! Pins the error indices of `optimiser_proc::metrics` (paper Eqs. 6–7, Fig. 5, Table 2) on
 //! synthetic signals whose answers are known in closed form or counted by hand.
 
 use nalgebra::Vector3;
 use optimiser_proc::metrics::{
-    cord_error, cutting_interval, gain, moving_average_norm, stage_metrics, stage_metrics_in,
-    station_errors, station_errors_in, ErrorSample, Gains, Histogram, MetricsError, MetricsParams,
-    StageMetrics,
+    cord_error, cutting_interval, gain, stage_metrics, stage_metrics_in, station_errors,
+    station_errors_in, ErrorSample, Gains, Histogram, MetricsError, MetricsParams, StageMetrics,
 };
 
 const UM: f64 = 1e-6;
@@ -324,68 +323,6 @@ fn invalid_inputs_are_errors() {
         Err(MetricsError::NoCuttingInterval)
     );
     assert_eq!(cord_error(&none), Err(MetricsError::NoCuttingInterval));
-}
-
-fn step_signal(n: usize, dt: f64, at: usize, level: f64) -> Vec<ErrorSample> {
-    (0..n)
-        .map(|i| ErrorSample {
-            t: 0.25 + i as f64 * dt,
-            s: i as f64 * 1e-6,
-            error: Vector3::new(0.0, if i >= at { level } else { 0.0 }, 0.0),
-            in_cut: true,
-        })
-        .collect()
-}
-
-#[test]
-fn moving_average_of_a_step() {
-    let dt = 1e-4;
-    let v = step_signal(100, dt, 50, 1.0 * MM);
-    // Window 0.5 ms → ±2.5 dt → 5 samples; 0.4 ms → ±2 dt exactly, bound inclusive → the same 5 samples.
-    for window in [0.5e-3, 0.4e-3] {
-        let m = moving_average_norm(&v, window).unwrap();
-        assert_eq!(m.len(), 100);
-        let expect = |i: usize| -> f64 {
-            // Hand count: samples j in [i−2, i+2] ∩ [0, 99], share of them with j ≥ 50.
-            let lo = i.saturating_sub(2);
-            let hi = (i + 2).min(99);
-            (lo..=hi).filter(|&j| j >= 50).count() as f64 / (hi - lo + 1) as f64 * MM
-        };
-        for (i, x) in m.iter().enumerate() {
-            assert!(
-                (x - expect(i)).abs() < 1e-15,
-                "window {window}, i {i}: {x} vs {}",
-                expect(i)
-            );
-        }
-        assert!((m[48] - 0.2 * MM).abs() < 1e-15 && (m[50] - 0.6 * MM).abs() < 1e-15);
-        assert_eq!(m[47], 0.0);
-        assert!((m[52] - MM).abs() < 1e-15 && (m[99] - MM).abs() < 1e-15);
-    }
-    // Window 0 is the signal itself.
-    let m = moving_average_norm(&v, 0.0).unwrap();
-    assert!(m
-        .iter()
-        .zip(&v)
-        .all(|(a, x)| (a - x.error.norm()).abs() < 1e-15));
-}
-
-#[test]
-fn moving_average_of_a_constant_is_constant_up_to_the_edges() {
-    let c = 42.0 * UM;
-    let v = step_signal(300, 1e-4, 0, c);
-    for window in [1e-4, 3.3e-3, 0.05, 1.0] {
-        let m = moving_average_norm(&v, window).unwrap();
-        assert!(m.iter().all(|x| (x - c).abs() < 1e-15), "window {window}");
-    }
-    assert!(moving_average_norm(&v, -1.0).is_err());
-    assert!(moving_average_norm(&[], 1e-3).unwrap().is_empty());
-    let mut back = v.clone();
-    back[10].t = 0.0;
-    assert!(matches!(
-        moving_average_norm(&back, 1e-3),
-        Err(MetricsError::TimeNotMonotonic { index: 10, .. })
-    ));
 }
 
 fn stage(cord_um: f64, acc_mm2: f64) -> StageMetrics {

@@ -1,14 +1,14 @@
 //! The plan of a job: setpoints at n·dt from rest at the path start to rest at its end, reaching the feed
 //! v_f = f_z·z·N, tool axis as the job says, nominal = commanded before any compensation.
 
-use ipc_types::job::Job;
-use optimiser_proc::plan::{job_trajectory, plan_from};
+use job::Job;
+use optimiser_proc::plan::plan_from;
 
 #[test]
 fn plan_of_the_paper_case() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("jobs/paper-case.toml");
     let (job, _) = Job::load(&path).unwrap();
-    let plan = plan_from(&job_trajectory(&job).unwrap(), job.dt()).unwrap();
+    let plan = plan_from(&job.try_trajectory().unwrap(), job.dt()).unwrap();
     let v = 0.1e-3 * 2.0 * 11250.0 / 60.0;
     let sp = &plan.setpoints;
     for (n, s) in sp.iter().enumerate().take(100) {

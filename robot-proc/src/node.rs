@@ -1,19 +1,16 @@
-//! Adapter between the robot library and the co-simulation contract: message ↔ nalgebra conversions, model
-//! construction from the job file, and the per-run step loop of paper §2.1's strong explicit coupling:
-//! publish TcpState_n, wait for F_n and Setpoint_{n+1}, integrate t_n → t_{n+1}.
+//! IPC adapter between the robot library and the co-simulation contract (`ipc-types`): message ↔ library
+//! conversions (setpoint → [`TcpCommand`], milling force → [`Wrench`], [`TcpSample`] → `TcpState`), the per-run
+//! step loop of paper §2.1's strong explicit coupling (publish TcpState_n, wait for F_n and Setpoint_{n+1},
+//! integrate t_n → t_{n+1}) and the standalone loop over setpoint and force records.
 
-use std::path::Path;
-
-use ipc_types::job::Job;
 use ipc_types::{
-    Control, CosimError, Endpoint, Message, MillingForce, Role, Setpoint, StepLoop, TcpState,
-    Transport,
+    Control, CosimError, Endpoint, Message, MillingForce, ReadyReport, Role, Setpoint, StepLoop,
+    TcpState, Transport,
 };
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use crate::kinematics::Kinematics;
-use crate::rigid::RigidRobot;
-use crate::{RobotError, RobotSimulator, TcpCommand, TcpSample, Wrench};
+use crate::error::RobotError;
+use crate::sim::{RobotSimulator, TcpCommand, TcpSample, Wrench};
 
 /// Failure of the robot process.
 #[derive(Debug, thiserror::Error)]
@@ -26,14 +23,8 @@ pub enum NodeError {
     Cosim(#[from] CosimError),
 }
 
-/// Robot models selectable from the CLI / job file.
-pub const MODELS: [&str; 2] = ["flexible", "rigid"];
-
-/// Model used when neither the CLI nor the job names one.
-pub const DEFAULT_MODEL: &str = "flexible";
-
 /// Convert a message position/orientation pair to an isometry (the quaternion is re-normalised).
-pub fn isometry(position: &[f64; 3], orientation: &[f64; 4]) -> Isometry3<f64> {
+fn isometry(position: &[f64; 3], orientation: &[f64; 4]) -> Isometry3<f64> {
     let q = Quaternion::new(
         orientation[3],
         orientation[0],
@@ -77,69 +68,29 @@ pub fn tcp_state(header: ipc_types::Header, s: &TcpSample) -> TcpState {
     }
 }
 
-/// The TX200 placed as the job says.
-pub fn kinematics_from_job(job: &Job) -> Kinematics {
-    let r = &job.robot;
-    let p = ipc_types::job::mm3(r.base_position_mm);
-    let d = r.base_rpy_deg.map(f64::to_radians);
-    let world_from_base = Isometry3::from_parts(
-        Translation3::new(p[0], p[1], p[2]),
-        UnitQuaternion::from_euler_angles(d[0], d[1], d[2]),
-    );
-    let t = ipc_types::job::mm3(r.tool_offset_mm);
-    let flange_from_tcp = Isometry3::translation(t[0], t[1], t[2]);
-    Kinematics::tx200(world_from_base, flange_from_tcp)
-}
-
-/// Reference joint configuration of the job (rad).
-pub fn reference_configuration(job: &Job) -> [f64; 6] {
-    job.robot.reference_configuration_deg.map(f64::to_radians)
-}
-
-/// Build the robot model `name` ("rigid" or "flexible") for a job, the flexible one from the bundled
-/// `models/tx200.toml`.
-pub fn model_from_job(job: &Job, name: &str) -> Result<Box<dyn RobotSimulator>, RobotError> {
-    model_from_job_with(job, name, None)
-}
-
-/// Build the robot model `name` ("rigid" or "flexible") for a job; the flexible model is read from
-/// `model_file` when given (bundled `models/tx200.toml` otherwise). The rigid model ignores `model_file`.
-///
-/// Placement always comes from the job: the model file's `base` and `payload.tcp_*` entries are replaced by
-/// the job's `robot.base_*` and `robot.tool_offset_mm`, and its `home_deg` by the job's reference
-/// configuration (see [`flexible_model_from_job_with`]).
-pub fn model_from_job_with(
-    job: &Job,
-    name: &str,
-    model_file: Option<&Path>,
-) -> Result<Box<dyn RobotSimulator>, RobotError> {
-    let kin = kinematics_from_job(job);
-    let q_ref = reference_configuration(job);
-    match name {
-        "rigid" => Ok(Box::new(RigidRobot::with_reference(kin, q_ref)?)),
-        "flexible" => flexible_from_job(job, model_file),
-        other => Err(RobotError::InvalidParameter {
-            name: "robot model".into(),
-            value: other.into(),
-            reason: format!("allowed: {}", MODELS.join(", ")),
-        }),
-    }
-}
-
 /// The robot side of the lock-step protocol around a model.
 pub struct RobotLoop {
     /// The model being driven.
     pub model: Box<dyn RobotSimulator>,
     /// Newton iterations summed over the last run (logged at debug level at the end of each run).
     pub newton_iterations: u64,
+    /// Path samples the robot's own check of the job covered ([`crate::checks::check_reach`]), sent with the
+    /// Ready answer to the optimiser's handshake (0: not checked).
+    pub checked_samples: u64,
 }
 
 impl RobotLoop {
-    /// Wrap a model.
+    /// Wrap a model (no check of the job reported).
     pub fn new(model: Box<dyn RobotSimulator>) -> Self {
+        Self::with_check(model, 0)
+    }
+
+    /// Wrap a model whose job passed the robot's check over `checked_samples` path samples.
+    pub fn with_check(model: Box<dyn RobotSimulator>, checked_samples: u64) -> Self {
         Self {
             model,
             newton_iterations: 0,
+            checked_samples,
         }
     }
 }
@@ -187,6 +138,13 @@ impl StepLoop for RobotLoop {
         );
         Ok(steps)
     }
+
+    fn ready_report(&self) -> ReadyReport {
+        ReadyReport {
+            checked_samples: self.checked_samples,
+            ..ReadyReport::default()
+        }
+    }
 }
 
 /// Standalone mode: drive `model` from setpoints with the wrenches of `forces` (matched by step; zero when
@@ -221,63 +179,6 @@ pub fn run_standalone(
         out.push(tcp_state(h, &s));
     }
     Ok(out)
-}
-
-/// The flexible TX200 model (bundled `models/tx200.toml`) placed as the job says.
-pub fn flexible_model_from_job(job: &Job) -> Result<crate::flexible::FlexibleModel, RobotError> {
-    flexible_model_from_job_with(job, None)
-}
-
-/// The flexible model of `model_file` (bundled `models/tx200.toml` when `None`) placed as the job says:
-/// `world_from_base` and `flange_from_tcp` come from the job's kinematics (`robot.base_position_mm`,
-/// `robot.base_rpy_deg`, `robot.tool_offset_mm`) composed with the file's `base` (floor mount → MDH frame 0) and
-/// `home` is the job's reference configuration, replacing the file's `payload.tcp_*` and `home_deg`. Everything else (MDH table, inertias, payload mass,
-/// joint and beam stiffness/damping, gravity) is the file's.
-pub fn flexible_model_from_job_with(
-    job: &Job,
-    model_file: Option<&Path>,
-) -> Result<crate::flexible::FlexibleModel, RobotError> {
-    let kin = kinematics_from_job(job);
-    let mut m = match model_file {
-        None => crate::flexible::FlexibleModel::tx200_default()?,
-        Some(p) => crate::flexible::FlexibleModel::from_file(p).map_err(|e| in_file(p, e))?,
-    };
-    // The file's `[base]` places MDH frame 0 relative to the floor mount (the TX200's 642 mm shoulder height);
-    // the job places the floor mount in the world.
-    m.world_from_base = kin.world_from_base() * m.world_from_base;
-    m.flange_from_tcp = *kin.flange_from_tcp();
-    m.home = nalgebra::Vector6::from(reference_configuration(job));
-    Ok(m)
-}
-
-/// Name the model file in a validation error that does not carry it (parse and I/O errors already do).
-fn in_file(path: &Path, e: RobotError) -> RobotError {
-    match e {
-        RobotError::InvalidParameter {
-            name,
-            value,
-            reason,
-        } => RobotError::InvalidParameter {
-            name: format!("{}: {name}", path.display()),
-            value,
-            reason,
-        },
-        other => other,
-    }
-}
-
-/// The flexible robot (model of `model_file`, bundled TX200 when `None`) placed as the job says, behind the
-/// controller's static gravity calibration.
-fn flexible_from_job(
-    job: &Job,
-    model_file: Option<&Path>,
-) -> Result<Box<dyn RobotSimulator>, RobotError> {
-    let m = flexible_model_from_job_with(job, model_file)?;
-    let params = m.integrator;
-    let robot = crate::flexible::FlexibleRobot::new(m, params)?;
-    Ok(Box::new(crate::gravity::GravityCalibrated::new(Box::new(
-        robot,
-    ))))
 }
 
 impl ipc_types::process::PeerFailure for NodeError {

@@ -1,5 +1,5 @@
 //! Shared sample robot set-ups (for tests, examples and benches): the Stäubli TX200 as placed for the
-//! paper's milling case (paper §3, Table 1; data in `shared/reference/tx200-and-case-data.md`).
+//! paper's milling case (paper §3, Table 1; data in `docs/case-data.md`).
 
 use nalgebra::Isometry3;
 

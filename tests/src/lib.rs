@@ -6,8 +6,8 @@ use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
-use ipc_types::job::Job;
 use ipc_types::{inproc, serve, Endpoint, WaitConfig};
+use job::Job;
 
 /// Workspace root.
 pub fn root() -> PathBuf {
@@ -37,6 +37,18 @@ fn optimiser_wait(wait: WaitConfig) -> WaitConfig {
         spin: Duration::ZERO,
         ..wait
     }
+}
+
+/// The cutter engine named as on the command line (`dexel`, `analytic`).
+fn cutter_engine_named(name: &str) -> Result<job::Engine> {
+    <job::Engine as clap::ValueEnum>::from_str(name, false)
+        .map_err(|e| anyhow!("cutter engine {name:?}: {e}"))
+}
+
+/// The robot model named as on the command line (`flexible`, `rigid`).
+fn robot_model_named(name: &str) -> Result<job::RobotModel> {
+    <job::RobotModel as clap::ValueEnum>::from_str(name, false)
+        .map_err(|e| anyhow!("robot model {name:?}: {e}"))
 }
 
 /// A bundled job file.
@@ -154,39 +166,52 @@ pub fn launch(job: &Path, out: &Path, extra: &[&str], limit: Duration) -> Result
     Ok(wait_limit(spawn(&mut cmd)?, limit)?.0)
 }
 
-/// Run a job with the three components as threads of this process over the in-process transport, writing the
-/// same results as `optimiser-proc run`. Returns the summary.
+/// Run a job's initial stage with the three components as threads of this process over the in-process
+/// transport, writing the same results as `optimiser-proc run --until initial`. Returns the summary.
 pub fn run_inproc(
     job_path: &Path,
     out: &Path,
     robot_model: &str,
     cutter_engine: &str,
-) -> Result<optimiser_proc::workflow::JobSummary> {
+) -> Result<optimiser_proc::workflow::summary::Summary> {
+    use optimiser_proc::workflow::{prepare_trajectory, Workflow, WorkflowParams};
     let (job, src) = Job::load(job_path)?;
-    let plan = optimiser_proc::workflow::prepare(&job, &src)?;
-    let robot = robot_proc::node::model_from_job(&job, robot_model)?;
-    let engine = cutter_proc::node::engine_from_job(&job, cutter_engine)?;
+    let (traj, _) = prepare_trajectory(&job, &src)?;
+    let robot = robot_proc::setup::model_from_job(&job, robot_model_named(robot_model)?)?;
+    let checked = robot_proc::checks::check_reach(&job, &src)?;
+    let check = cutter_proc::checks::check_job(&job, &src)?;
+    let engine = cutter_proc::setup::engine_from_job(&job, cutter_engine_named(cutter_engine)?)?;
     let [o, r, c] = inproc::inproc_set();
     let wait = WaitConfig::default();
     let rt = std::thread::spawn(move || {
         let mut ep = Endpoint::new(r, wait);
-        serve(&mut ep, &mut robot_proc::node::RobotLoop::new(robot))
-            .map_err(|e| anyhow!("robot: {e}"))
+        serve(
+            &mut ep,
+            &mut robot_proc::node::RobotLoop::with_check(robot, checked),
+        )
+        .map_err(|e| anyhow!("robot: {e}"))
     });
     let ct = std::thread::spawn(move || {
         let mut ep = Endpoint::new(c, wait);
-        serve(&mut ep, &mut cutter_proc::node::CutterLoop { engine })
-            .map_err(|e| anyhow!("cutter: {e}"))
+        serve(
+            &mut ep,
+            &mut cutter_proc::node::CutterLoop { engine, check },
+        )
+        .map_err(|e| anyhow!("cutter: {e}"))
     });
     let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, optimiser_wait(wait)))?;
-    let summary = optimiser_proc::workflow::run_single(
-        &mut cosim,
-        &job_path.display().to_string(),
-        &job,
-        &plan,
-        out,
-        |_| {},
-    )?;
+    let summary = {
+        let params = WorkflowParams::from_job(&job);
+        let mut wf = Workflow::new(
+            &mut cosim,
+            &job_path.display().to_string(),
+            &job,
+            out,
+            params,
+        );
+        wf.initial(&traj)?;
+        wf.summary.clone()
+    };
     cosim.shutdown()?;
     rt.join().map_err(|_| anyhow!("robot thread panicked"))??;
     ct.join().map_err(|_| anyhow!("cutter thread panicked"))??;
@@ -200,9 +225,10 @@ pub fn run_direct(job_path: &Path, robot_model: &str, cutter_engine: &str) -> Re
     use ipc_types::{Header, Role};
     use robot_proc::node::{command, tcp_state, wrench};
     let (job, src) = Job::load(job_path)?;
-    let plan = optimiser_proc::workflow::prepare(&job, &src)?;
-    let mut robot = robot_proc::node::model_from_job(&job, robot_model)?;
-    let mut engine = cutter_proc::node::engine_from_job(&job, cutter_engine)?;
+    let (_, plan) = optimiser_proc::workflow::prepare_trajectory(&job, &src)?;
+    let mut robot = robot_proc::setup::model_from_job(&job, robot_model_named(robot_model)?)?;
+    let mut engine =
+        cutter_proc::setup::engine_from_job(&job, cutter_engine_named(cutter_engine)?)?;
     let sps = &plan.setpoints;
     let Some(first) = sps.first() else {
         return Ok((0, 0.0));
@@ -240,7 +266,7 @@ pub fn run_inproc_stages(
     robot_model: &str,
     cutter_engine: &str,
     max_iterations: usize,
-) -> Result<optimiser_proc::stages::Summary> {
+) -> Result<optimiser_proc::workflow::summary::Summary> {
     run_inproc_all(
         job_path,
         out,
@@ -258,24 +284,32 @@ pub fn run_inproc_all(
     robot_model: &str,
     cutter_engine: &str,
     max_iterations: usize,
-    feedrate: Option<optimiser_proc::stages::FeedrateParams>,
-) -> Result<optimiser_proc::stages::Summary> {
-    use optimiser_proc::stages::{prepare_trajectory, Workflow, WorkflowParams};
+    feedrate: Option<optimiser_proc::workflow::optimised::FeedrateParams>,
+) -> Result<optimiser_proc::workflow::summary::Summary> {
+    use optimiser_proc::workflow::{prepare_trajectory, Workflow, WorkflowParams};
     let (job, src) = Job::load(job_path)?;
     let (traj, _) = prepare_trajectory(&job, &src)?;
-    let robot = robot_proc::node::model_from_job(&job, robot_model)?;
-    let engine = cutter_proc::node::engine_from_job(&job, cutter_engine)?;
+    let robot = robot_proc::setup::model_from_job(&job, robot_model_named(robot_model)?)?;
+    let checked = robot_proc::checks::check_reach(&job, &src)?;
+    let check = cutter_proc::checks::check_job(&job, &src)?;
+    let engine = cutter_proc::setup::engine_from_job(&job, cutter_engine_named(cutter_engine)?)?;
     let [o, r, c] = inproc::inproc_set();
     let wait = WaitConfig::default();
     let rt = std::thread::spawn(move || {
         let mut ep = Endpoint::new(r, wait);
-        serve(&mut ep, &mut robot_proc::node::RobotLoop::new(robot))
-            .map_err(|e| anyhow!("robot: {e}"))
+        serve(
+            &mut ep,
+            &mut robot_proc::node::RobotLoop::with_check(robot, checked),
+        )
+        .map_err(|e| anyhow!("robot: {e}"))
     });
     let ct = std::thread::spawn(move || {
         let mut ep = Endpoint::new(c, wait);
-        serve(&mut ep, &mut cutter_proc::node::CutterLoop { engine })
-            .map_err(|e| anyhow!("cutter: {e}"))
+        serve(
+            &mut ep,
+            &mut cutter_proc::node::CutterLoop { engine, check },
+        )
+        .map_err(|e| anyhow!("cutter: {e}"))
     });
     let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, optimiser_wait(wait)))?;
     let mut params = WorkflowParams::from_job(&job);
@@ -293,9 +327,9 @@ pub fn run_inproc_all(
         match feedrate {
             Some(fp) => {
                 let opt = wf.optimised(&comp, &fp)?;
-                wf.export("optimised", &opt)?;
+                wf.export(job::Stage::Optimised, &opt)?;
             }
-            None => wf.export("compensated", &comp)?,
+            None => wf.export(job::Stage::Compensated, &comp)?,
         }
         wf.summary.clone()
     };

@@ -96,8 +96,8 @@ fn rpy_deg(r: &UnitQuaternion<f64>) -> [f64; 3] {
 
 /// The job's TX200 by the analytic kinematics (robot_proc::kinematics), not the flexible model's chain.
 fn analytic_fk(joint_deg: &[f64; 6]) -> Result<Isometry3<f64>> {
-    let (j, _) = ipc_types::job::Job::load(&short_job())?;
-    let kin = robot_proc::node::kinematics_from_job(&j);
+    let (j, _) = job::Job::load(&short_job())?;
+    let kin = robot_proc::setup::kinematics_from_job(&j);
     Ok(kin.fk(&joint_deg.map(f64::to_radians)))
 }
 

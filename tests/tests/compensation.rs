@@ -128,13 +128,14 @@ impl cutter_proc::CutterEngine for FailsOnSecondRun {
 #[test]
 fn outputs_of_earlier_stages_survive_a_later_failure() {
     use ipc_types::{inproc, serve, Endpoint, WaitConfig};
-    use optimiser_proc::stages::{prepare_trajectory, Workflow, WorkflowParams};
+    use optimiser_proc::workflow::{prepare_trajectory, Workflow, WorkflowParams};
     let out = scratch("survive");
     let jp = job("tests/jobs/short.toml");
-    let (j, src) = ipc_types::job::Job::load(&jp).unwrap();
+    let (j, src) = job::Job::load(&jp).unwrap();
     let (traj, _) = prepare_trajectory(&j, &src).unwrap();
-    let robot = robot_proc::node::model_from_job(&j, "rigid").unwrap();
-    let engine = cutter_proc::node::engine_from_job(&j, "analytic").unwrap();
+    let robot = robot_proc::setup::model_from_job(&j, job::RobotModel::Rigid).unwrap();
+    let check = cutter_proc::checks::check_job(&j, &src).unwrap();
+    let engine = cutter_proc::setup::engine_from_job(&j, job::Engine::Analytic).unwrap();
     let engine: Box<dyn cutter_proc::CutterEngine> = Box::new(FailsOnSecondRun {
         inner: engine,
         runs: 0,
@@ -151,7 +152,7 @@ fn outputs_of_earlier_stages_survive_a_later_failure() {
     let ct = std::thread::spawn(move || {
         serve(
             &mut Endpoint::new(c, wait),
-            &mut cutter_proc::node::CutterLoop { engine },
+            &mut cutter_proc::node::CutterLoop { engine, check },
         )
     });
     let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, wait)).unwrap();

@@ -77,8 +77,8 @@ fn a_b_three_processes_end_to_end_and_bit_identical_to_inproc() {
         "summary printed: {stdout}"
     );
     let iox_csv = results_csv(&out);
-    let (j, src) = ipc_types::job::Job::load(&job).unwrap();
-    let plan = optimiser_proc::workflow::prepare(&j, &src).unwrap();
+    let (j, src) = job::Job::load(&job).unwrap();
+    let (_, plan) = optimiser_proc::workflow::prepare_trajectory(&j, &src).unwrap();
     assert_eq!(
         iox_csv.lines().count() - 1,
         plan.setpoints.len(),
@@ -110,8 +110,8 @@ fn a_b_three_processes_end_to_end_and_bit_identical_to_inproc() {
     run_inproc(
         &job,
         &out2,
-        robot_proc::node::DEFAULT_MODEL,
-        cutter_proc::node::DEFAULT_ENGINE,
+        job::RobotModel::default().name(),
+        job::Engine::default().name(),
     )
     .unwrap();
     assert!(
@@ -339,18 +339,10 @@ fn f_bad_job_files_exit_2_naming_field_and_line() {
         ),
     ];
     for (name, path, field, line_needle) in cases {
-        let o = wait_limit(
-            spawn(
-                Command::new(bin("optimiser-proc").unwrap())
-                    .arg("check")
-                    .arg("--job")
-                    .arg(&path),
-            )
-            .unwrap(),
-            LIMIT,
-        )
-        .unwrap()
-        .0;
+        // The check mode of the whole set: the job file is the optimiser's (and every process's) check, reach
+        // the robot's; either way the launcher exits 2 with the located error.
+        let p = prefix(&format!("f{name}"));
+        let o = launch(&path, &scratch(name), &["--check", "--prefix", &p], LIMIT).unwrap();
         let e = stderr(&o);
         assert_eq!(code(&o), Some(2), "{name}: {e}");
         assert!(e.contains(field), "{name}: names {field}: {e}");
@@ -361,6 +353,7 @@ fn f_bad_job_files_exit_2_naming_field_and_line() {
                 "{name}: names line {line}: {e}"
             );
         }
+        assert!(leftovers(&p).is_empty(), "{name}: {:?}", leftovers(&p));
     }
     // Through the launcher the whole set stops with code 2 and nothing left behind.
     let path = bad_job("f5", |t| {
@@ -393,8 +386,8 @@ fn g_two_cosimulations_at_once_do_not_interfere() {
         run_inproc(
             job,
             &r,
-            robot_proc::node::DEFAULT_MODEL,
-            cutter_proc::node::DEFAULT_ENGINE,
+            job::RobotModel::default().name(),
+            job::Engine::default().name(),
         )
         .unwrap();
         assert!(

@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use cosim_tests::*;
-use ipc_types::job::Job;
+use job::Job;
 
 /// Rapid and feed blocks of a G-code file: (is feed, end point in mm, feed in mm/min).
 fn blocks(file: &Path) -> Vec<(bool, [f64; 3], f64)> {
@@ -95,10 +95,7 @@ fn corrected_program_in_the_program_frame_and_in_the_world() {
     // where they move nodes by up to ~80 µm; a wrong rotation or sign of the frame would be off by that much.
     let (jg, _) = Job::load(&job_g).unwrap();
     for (_, a, _) in &feeds {
-        let p = jg
-            .path
-            .world_from_program(a.map(|c| c * 1e-3))
-            .map(|c| c * 1e3);
+        let p = jg.world_point(a.map(|c| c * 1e-3)).map(|c| c * 1e3);
         let k = feeds_w
             .windows(2)
             .position(|s| s[0][0] <= p[0] && p[0] <= s[1][0])

@@ -15,8 +15,9 @@ use std::sync::OnceLock;
 use std::time::Duration;
 
 use cosim_tests::*;
-use ipc_types::job::Job;
-use optimiser_proc::stages::{FeedrateParams, Summary};
+use job::Job;
+use optimiser_proc::workflow::optimised::FeedrateParams;
+use optimiser_proc::workflow::summary::Summary;
 use serde_json::Value;
 
 const LIMIT: Duration = Duration::from_secs(120);
@@ -378,29 +379,24 @@ fn weight_runs() -> &'static WeightRuns {
 
 /// Evaluations of a feedrate report: (levels mm/s, objective, cord µm or None when infeasible).
 fn evaluations(s: &Summary) -> Vec<(Vec<f64>, f64, Option<f64>)> {
-    s.feedrate.as_ref().unwrap()["evaluations"]
-        .as_array()
+    // An infeasible evaluation's cord error is NaN (null in summary.json).
+    s.feedrate
+        .as_ref()
         .unwrap()
+        .evaluations
         .iter()
-        .map(|e| {
-            let l = e[0]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap())
-                .collect();
-            (l, e[1].as_f64().unwrap(), e[2].as_f64())
-        })
+        .map(|(l, f, c)| (l.clone(), *f, c.is_finite().then_some(*c)))
         .collect()
 }
 
 /// Troubled sections of a report, in m.
 fn sections_m(s: &Summary) -> Vec<(f64, f64)> {
-    s.feedrate.as_ref().unwrap()["sections"]
-        .as_array()
+    s.feedrate
+        .as_ref()
         .unwrap()
+        .sections
         .iter()
-        .map(|x| (x[0].as_f64().unwrap() * 1e-3, x[1].as_f64().unwrap() * 1e-3))
+        .map(|&(a, b, _)| (a * 1e-3, b * 1e-3))
         .collect()
 }
 
@@ -409,7 +405,7 @@ fn sections_m(s: &Summary) -> Vec<(f64, f64)> {
 fn best_acc_per_evaluation(s: &Summary) -> Vec<f64> {
     let mut groups: Vec<f64> = Vec::new();
     for (i, r) in s.runs.iter().enumerate() {
-        if r.stage != "optimised" {
+        if r.stage != job::Stage::Optimised {
             continue;
         }
         if r.iteration == i {
@@ -428,7 +424,7 @@ fn best_acc_per_evaluation(s: &Summary) -> Vec<f64> {
 /// counts it: (number of setpoints − 1)·dt.
 fn cycle_time(jp: &Path, sections: &[(f64, f64)], levels: &[f64]) -> f64 {
     let (job, _) = Job::load(jp).unwrap();
-    let mut traj = optimiser_proc::plan::job_trajectory(&job).unwrap();
+    let mut traj = job.try_trajectory().unwrap();
     let ov: Vec<trajectory::Overlay> = sections
         .iter()
         .zip(levels)
@@ -517,11 +513,7 @@ fn cycle_time_weight_enters_the_objective_exactly() {
     }
     // The weight moves the choice toward the faster feed: w = 0 keeps the nominal level, w = 10 takes 1.1·v_f,
     // and the optimised cycle time drops accordingly.
-    let level = |s: &Summary| {
-        s.feedrate.as_ref().unwrap()["levels_mm_s"][0]
-            .as_f64()
-            .unwrap()
-    };
+    let level = |s: &Summary| s.feedrate.as_ref().unwrap().levels_mm_s[0];
     let (l0, lw) = (level(&r.w0), level(&r.w));
     assert!(close(l0, V * 1e3, 1e-12), "w = 0 keeps v_f: {l0}");
     assert!(
@@ -540,12 +532,7 @@ fn cycle_time_weight_enters_the_objective_exactly() {
 fn chosen_levels_are_the_commanded_feed_of_the_optimised_run() {
     let r = weight_runs();
     let f = r.w.feedrate.as_ref().unwrap();
-    let levels: Vec<f64> = f["levels_mm_s"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap() * 1e-3)
-        .collect();
+    let levels: Vec<f64> = f.levels_mm_s.iter().map(|x| x * 1e-3).collect();
     let secs = sections_m(&r.w);
     assert_eq!(levels.len(), secs.len());
     assert!(
@@ -604,9 +591,10 @@ fn feedrate_stage_has_feasible_levels_on_the_short_job() {
         "at least one feasible level: {evals:?} on {:?}",
         sections_m(&s)
     );
-    let at = &s.feedrate.as_ref().unwrap()["at_nominal_feed"];
+    let at = s.feedrate.as_ref().unwrap().at_nominal_feed;
     assert!(
-        at[0].as_f64().unwrap() <= s.stages["compensated"].accumulated_error_mm2 * (1.0 + 1e-12),
-        "at_nominal_feed is a co-simulated error: {at}"
+        at.expect("at_nominal_feed").0
+            <= s.stages["compensated"].accumulated_error_mm2 * (1.0 + 1e-12),
+        "at_nominal_feed is a co-simulated error: {at:?}"
     );
 }

@@ -3,7 +3,7 @@
 //! the optimised trajectory is never worse than the compensated one on the objective (Eq. 7).
 
 use cosim_tests::*;
-use optimiser_proc::stages::FeedrateParams;
+use optimiser_proc::workflow::optimised::FeedrateParams;
 
 #[test]
 fn feedrate_stage_on_the_short_case() {
@@ -22,14 +22,12 @@ fn feedrate_stage_on_the_short_case() {
     )
     .unwrap();
     let f = s.feedrate.as_ref().expect("feedrate report");
-    let sections = f["sections"].as_array().unwrap();
-    assert!(!sections.is_empty(), "troubled sections found: {f}");
-    let evals = f["evaluations"].as_array().unwrap();
-    assert!(!evals.is_empty() && evals.len() <= 4, "{f}");
+    assert!(!f.sections.is_empty(), "troubled sections found: {f:?}");
+    let evals = &f.evaluations;
+    assert!(!evals.is_empty() && evals.len() <= 4, "{f:?}");
     let v = 37.5;
-    for e in evals {
-        for l in e[0].as_array().unwrap() {
-            let l = l.as_f64().unwrap();
+    for (levels, _, _) in evals {
+        for &l in levels {
             assert!(
                 (0.5 * v - 1e-9..=1.5 * v + 1e-9).contains(&l),
                 "level {l} mm/s inside the bounds"

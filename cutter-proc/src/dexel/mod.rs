@@ -1,10 +1,14 @@
 //! Tri-dexel workpiece engine (paper §2.1 and its ref. 23): the stock as three orthogonal grids of dexels,
 //! tooth-resolved material removal, the uncut chip thickness read from the dexels and the forces of the shared
-//! mechanistic model (Eqs. 2–4). See [`engine`] for the method and its accuracy.
+//! mechanistic model (Eqs. 2–4). See [`engine`] for the engine and its supported motions, [`removal`] and
+//! [`chips`] for the method and its accuracy.
 
+pub mod chips;
 pub mod engine;
+mod frame;
 pub mod grid;
 pub mod intervals;
+pub mod removal;
 pub mod stl;
 
 pub use engine::{DexelEngine, DexelParameters};

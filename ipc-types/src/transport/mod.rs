@@ -17,6 +17,10 @@ use crate::messages::{Abort, Control, MillingForce, Setpoint, Status, TcpState};
 use crate::names::{Channel, Role};
 
 /// Any message of the contract.
+///
+/// Plain `Copy` data, moved by value: the abort notice (its 1000-byte located reason) makes the enum large, but
+/// aborts are rare and boxing would allocate for every per-step message instead.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Message {
     Setpoint(Setpoint),

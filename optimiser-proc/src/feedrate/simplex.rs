@@ -9,7 +9,7 @@
 //! evaluations, and only on the standard deviation of f; and its `CostFunction::cost(&self)` would need interior
 //! mutability for the evaluation log and cache. The objective here is a co-simulation (seconds per call), so the
 //! evaluation budget, the log and the cache are the point. The implementation below is a line-by-line port of
-//! argmin's iteration, checked against it in `tests/feedrate.rs`.
+//! argmin's iteration, checked against it in `tests/feedrate_simplex.rs`.
 //!
 //! # Bounds
 //! The simplex moves in an unbounded variable `z`, mapped coordinate-wise onto the box by
@@ -40,7 +40,7 @@ use std::collections::HashMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::{check_finite, FeedrateError};
+use super::error::{check_finite, FeedrateError};
 
 /// Maps an unbounded `z` onto `[lo, hi]`: `lo + (hi − lo)·(1 − cos z)/2`, clamped to `[lo, hi]`.
 pub fn to_bounded(z: f64, lo: f64, hi: f64) -> f64 {

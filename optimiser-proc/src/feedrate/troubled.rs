@@ -13,7 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{check_finite, FeedrateError};
+use super::error::{check_finite, FeedrateError};
 
 /// Centred moving average of `x(t)` over a window of `window` seconds of trajectory time.
 ///

@@ -408,18 +408,6 @@ impl Path {
             .collect()
     }
 
-    /// Nominal node poses.
-    pub fn nominal_nodes(&self) -> Vec<Isometry3<f64>> {
-        (0..self.node_count())
-            .map(|i| {
-                Isometry3::from_parts(
-                    Translation3::from(self.nominal_positions[i]),
-                    self.nominal_orientations[i],
-                )
-            })
-            .collect()
-    }
-
     fn node_pose_unchecked(&self, i: usize) -> Isometry3<f64> {
         Isometry3::from_parts(
             Translation3::from(self.nominal_positions[i] + self.displacements[i]),
@@ -506,22 +494,6 @@ impl Path {
             self.update_section(j);
         }
         Ok(())
-    }
-
-    /// Sets all node positions (m, world) at once.
-    pub fn set_node_positions(&mut self, positions: &[Vector3<f64>]) -> Result<()> {
-        if positions.len() != self.node_count() {
-            return Err(TrajectoryError::NodeCount {
-                expected: self.node_count(),
-                got: positions.len(),
-            });
-        }
-        let d: Vec<Vector3<f64>> = positions
-            .iter()
-            .zip(&self.nominal_positions)
-            .map(|(p, n)| p - n)
-            .collect();
-        self.set_node_displacements(&d)
     }
 
     /// Sets the orientation of node i (`world_from_tcp` rotation); orientation is slerped between nodes.
@@ -701,11 +673,6 @@ impl Path {
     /// dp/ds of the current path (unit on the nominal path).
     pub fn tangent(&self, s: f64) -> Vector3<f64> {
         self.evaluate(s).tangent
-    }
-
-    /// d²p/ds² of the current path (1/m).
-    pub fn curvature(&self, s: f64) -> Vector3<f64> {
-        self.evaluate(s).curvature
     }
 
     /// TCP orientation at s.

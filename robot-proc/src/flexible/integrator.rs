@@ -10,7 +10,7 @@
 //! (M frozen between refreshes; velocity- and geometric-stiffness terms left out, so it is a modified Newton).
 
 use nalgebra::{Cholesky, Const};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use super::data::FlexibleData;
 use super::dynamics::{crba, forward_kinematics, set_state};
@@ -19,81 +19,9 @@ use super::statics::{residual, ActuatedMotion};
 use crate::error::RobotError;
 use crate::sim::Wrench;
 
-/// Parameters of the generalized-α integrator and of the static initialisation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct IntegratorParams {
-    /// Spectral radius at infinite frequency ρ∞ ∈ [0, 1] (−). Default 0.8. 1 = no numerical dissipation
-    /// (trapezoidal rule), 0 = asymptotic annihilation of the highest frequencies.
-    pub rho_inf: f64,
-    /// Newton convergence tolerance: max-norm of the position-level correction β'·Δẍ (m or rad). Default 1e-12.
-    pub newton_tolerance: f64,
-    /// Newton iteration cap per step; exceeding it is an `Integration` error naming the step. Default 25.
-    pub max_newton_iterations: u32,
-    /// Steps between refreshes of the iteration matrix S = M + γ'D + β'K (≥ 1). Default 20; S is also
-    /// refreshed after any step needing more than 3 iterations.
-    pub tangent_refresh_steps: u32,
-    /// Static-equilibrium tolerance: max-norm of the Newton correction (m or rad). Default 1e-14.
-    pub static_tolerance: f64,
-    /// Static-equilibrium iteration cap. Default 50.
-    pub static_max_iterations: u32,
-}
-
-impl Default for IntegratorParams {
-    fn default() -> Self {
-        Self {
-            rho_inf: 0.8,
-            newton_tolerance: 1e-12,
-            max_newton_iterations: 25,
-            tangent_refresh_steps: 20,
-            static_tolerance: 1e-14,
-            static_max_iterations: 50,
-        }
-    }
-}
-
-impl IntegratorParams {
-    /// Check ranges; the error names the field.
-    pub fn validate(&self) -> Result<(), RobotError> {
-        let bad = |name: &str, v: String, reason: &str| RobotError::InvalidParameter {
-            name: name.into(),
-            value: v,
-            reason: reason.into(),
-        };
-        if !(0.0..=1.0).contains(&self.rho_inf) {
-            return Err(bad(
-                "rho_inf",
-                self.rho_inf.to_string(),
-                "must lie in [0, 1]",
-            ));
-        }
-        if !(self.newton_tolerance.is_finite() && self.newton_tolerance > 0.0) {
-            return Err(bad(
-                "newton_tolerance",
-                self.newton_tolerance.to_string(),
-                "must be positive",
-            ));
-        }
-        if !(self.static_tolerance.is_finite() && self.static_tolerance > 0.0) {
-            return Err(bad(
-                "static_tolerance",
-                self.static_tolerance.to_string(),
-                "must be positive",
-            ));
-        }
-        if self.max_newton_iterations == 0 || self.static_max_iterations == 0 {
-            return Err(bad(
-                "max_newton_iterations",
-                self.max_newton_iterations.to_string(),
-                "must be ≥ 1",
-            ));
-        }
-        if self.tangent_refresh_steps == 0 {
-            return Err(bad("tangent_refresh_steps", "0".into(), "must be ≥ 1"));
-        }
-        Ok(())
-    }
-}
+// Defined with the model-file schema (its `[integrator]` section); re-exported so that the path
+// `flexible::integrator::IntegratorParams` keeps resolving.
+pub use super::params::IntegratorParams;
 
 /// Generalized-α coefficients (Arnold–Brüls convention: α_m, α_f weight step n).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

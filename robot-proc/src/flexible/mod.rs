@@ -2,10 +2,10 @@
 //! 18 tri-axial joint-flexibility DOF (virtual joint method) and 12 corotational link-deformation DOF
 //! (arm and forearm beams), integrated by generalized-α under gravity and the milling wrench.
 //!
-//! Layout: [`model`] (immutable validated model, chain), [`params`] (model-file schema), [`data`]
-//! (preallocated workspace), [`spatial`] (6D algebra), [`dynamics`] (RNEA, CRBA, FK, Jacobian, energy),
-//! [`statics`] (static equilibrium, tangent stiffness), [`integrator`] (generalized-α), [`robot`]
-//! ([`FlexibleRobot`], the `RobotSimulator`), [`analyse`] (stiffness, compliance, modes).
+//! Layout: [`model`] (immutable validated model, chain), [`params`] (model-file schema, integrator settings),
+//! [`data`] (preallocated workspace), [`spatial`] (6D algebra), [`dynamics`] (RNEA, CRBA, FK, Jacobian,
+//! energy), [`statics`] (static equilibrium, tangent stiffness), [`integrator`] (generalized-α), [`robot`]
+//! ([`FlexibleRobot`], the `RobotSimulator`), [`mod@analyse`] (stiffness, compliance, modes).
 
 pub mod analyse;
 pub mod data;
@@ -19,7 +19,8 @@ pub mod statics;
 
 pub use analyse::{analyse, analyse_pose, FlexibleAnalysis};
 pub use data::FlexibleData;
-pub use integrator::{FreeState, GenAlphaCoefficients, IntegratorParams};
+pub use integrator::{FreeState, GenAlphaCoefficients};
 pub use model::{FlexibleModel, FreeMatrix, FreeVector, N_ACT, N_CHAIN, N_FREE};
+pub use params::IntegratorParams;
 pub use robot::FlexibleRobot;
 pub use statics::ActuatedMotion;

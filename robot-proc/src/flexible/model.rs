@@ -17,7 +17,7 @@ use nalgebra::{
     Isometry3, Matrix3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3, Vector6,
 };
 
-use super::params::{parse_model_file, BeamFile, ModelFile};
+use super::params::{parse_model_file, BeamFile, IntegratorParams, ModelFile};
 use super::spatial::{BodyInertia, Placement};
 use crate::error::RobotError;
 
@@ -119,7 +119,7 @@ pub struct FlexibleModel {
     /// Total moving mass including the payload (kg).
     pub total_mass: f64,
     /// Integrator settings of the model file's `[integrator]` section (defaults when absent), validated.
-    pub integrator: super::integrator::IntegratorParams,
+    pub integrator: IntegratorParams,
 }
 
 /// The bundled Stäubli TX200 model file.

@@ -1,7 +1,8 @@
 //! Model-file format of the flexible multibody robot (paper §2.1): the TOML schema of `models/*.toml`
 //! with boundary units (mm, deg, kg, N·m/rad, GPa, mm², mm⁴), parsed with line numbers for errors.
 //!
-//! The schema is converted once to SI and validated by [`super::FlexibleModel::from_file`].
+//! The schema is converted once to SI and validated by [`super::FlexibleModel::from_file`]. Its
+//! `[integrator]` section is [`IntegratorParams`], the settings the generalized-α integrator runs with.
 
 use serde::{Deserialize, Serialize};
 
@@ -29,9 +30,9 @@ pub struct ModelFile {
     #[serde(default)]
     pub beams: Vec<BeamFile>,
     /// Settings of the generalized-α integrator (ρ∞, Newton tolerance and iteration cap, …); every field
-    /// optional, defaults of [`super::integrator::IntegratorParams`].
+    /// optional, defaults of [`IntegratorParams`].
     #[serde(default)]
-    pub integrator: super::integrator::IntegratorParams,
+    pub integrator: IntegratorParams,
 }
 
 /// `world_from_base` of modified-DH frame 0.
@@ -121,6 +122,82 @@ pub struct BeamFile {
     /// Rotational inertia of the distal lump about the node, frame-i axes: [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg·m²);
     /// must be positive definite (it separates the node rotations from the next joint's virtual rotations).
     pub distal_inertia_kg_m2: [f64; 6],
+}
+
+/// Parameters of the generalized-α integrator and of the static initialisation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IntegratorParams {
+    /// Spectral radius at infinite frequency ρ∞ ∈ [0, 1] (−). Default 0.8. 1 = no numerical dissipation
+    /// (trapezoidal rule), 0 = asymptotic annihilation of the highest frequencies.
+    pub rho_inf: f64,
+    /// Newton convergence tolerance: max-norm of the position-level correction β'·Δẍ (m or rad). Default 1e-12.
+    pub newton_tolerance: f64,
+    /// Newton iteration cap per step; exceeding it is an `Integration` error naming the step. Default 25.
+    pub max_newton_iterations: u32,
+    /// Steps between refreshes of the iteration matrix S = M + γ'D + β'K (≥ 1). Default 20; S is also
+    /// refreshed after any step needing more than 3 iterations.
+    pub tangent_refresh_steps: u32,
+    /// Static-equilibrium tolerance: max-norm of the Newton correction (m or rad). Default 1e-14.
+    pub static_tolerance: f64,
+    /// Static-equilibrium iteration cap. Default 50.
+    pub static_max_iterations: u32,
+}
+
+impl Default for IntegratorParams {
+    fn default() -> Self {
+        Self {
+            rho_inf: 0.8,
+            newton_tolerance: 1e-12,
+            max_newton_iterations: 25,
+            tangent_refresh_steps: 20,
+            static_tolerance: 1e-14,
+            static_max_iterations: 50,
+        }
+    }
+}
+
+impl IntegratorParams {
+    /// Check ranges; the error names the field.
+    pub fn validate(&self) -> Result<(), RobotError> {
+        let bad = |name: &str, v: String, reason: &str| RobotError::InvalidParameter {
+            name: name.into(),
+            value: v,
+            reason: reason.into(),
+        };
+        if !(0.0..=1.0).contains(&self.rho_inf) {
+            return Err(bad(
+                "rho_inf",
+                self.rho_inf.to_string(),
+                "must lie in [0, 1]",
+            ));
+        }
+        if !(self.newton_tolerance.is_finite() && self.newton_tolerance > 0.0) {
+            return Err(bad(
+                "newton_tolerance",
+                self.newton_tolerance.to_string(),
+                "must be positive",
+            ));
+        }
+        if !(self.static_tolerance.is_finite() && self.static_tolerance > 0.0) {
+            return Err(bad(
+                "static_tolerance",
+                self.static_tolerance.to_string(),
+                "must be positive",
+            ));
+        }
+        if self.max_newton_iterations == 0 || self.static_max_iterations == 0 {
+            return Err(bad(
+                "max_newton_iterations",
+                self.max_newton_iterations.to_string(),
+                "must be ≥ 1",
+            ));
+        }
+        if self.tangent_refresh_steps == 0 {
+            return Err(bad("tangent_refresh_steps", "0".into(), "must be ≥ 1"));
+        }
+        Ok(())
+    }
 }
 
 /// Parse the TOML text of a model file; `file` names it in errors.

@@ -13,12 +13,10 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Vector3};
 
 use super::{
-    format_pose, invalid, is_finite_iso, wrap_angle, Kinematics, NUM_JOINTS, SINGULARITY_TOLERANCE,
+    format_pose, invalid, is_finite_iso, wrap_angle, Kinematics, MAX_IK_SOLUTIONS, NUM_JOINTS,
+    SINGULARITY_TOLERANCE,
 };
 use crate::error::RobotError;
-
-/// Capacity of [`IkSolutions`]: 8 arm/wrist branches × the ±2π variants of joints with a range wider than 2π.
-pub const MAX_IK_SOLUTIONS: usize = 64;
 
 /// Two IK branches closer than this (rad, max norm) are the same solution (elbow stretched, …).
 const DUPLICATE_TOLERANCE: f64 = 1e-12;

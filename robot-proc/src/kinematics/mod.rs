@@ -12,7 +12,7 @@
 //!   frame 6 is the tool flange; `tcp` — the tool tip, `flange_from_tcp` fixed (spindle + tool).
 //!
 //! Data: Stäubli TX200 data sheet D181.573.04 (Sept 2013) and the MDH table of
-//! `shared/reference/tx200-and-case-data.md`.
+//! `docs/case-data.md`.
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::fmt::Write as _;
@@ -24,10 +24,13 @@ use crate::error::RobotError;
 
 mod ik;
 
-pub use ik::{IkSolutions, MAX_IK_SOLUTIONS};
+pub use ik::IkSolutions;
 
 /// Number of joints of the arm.
 pub const NUM_JOINTS: usize = 6;
+
+/// Capacity of [`IkSolutions`]: 8 arm/wrist branches × the ±2π variants of joints with a range wider than 2π.
+pub const MAX_IK_SOLUTIONS: usize = 64;
 
 /// A pose is treated as *singular* (a continuum of IK solutions) when `|sin q5|` (wrist singularity) or the
 /// distance of the wrist centre to the joint-1 axis in metres (shoulder singularity) is below this value.

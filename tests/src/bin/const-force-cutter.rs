@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use ipc_types::process::{serve_peer, PeerArgs};
+use ipc_types::process::serve_peer;
 use ipc_types::{
     exit_code, Control, CosimError, Endpoint, Message, MillingForce, Role, StepLoop, Transport,
 };
@@ -14,7 +14,7 @@ use ipc_types::{
 struct Cli {
     /// Co-simulation options (the job file is accepted for protocol compatibility, not read).
     #[command(flatten)]
-    peer: PeerArgs,
+    peer: job::peer::PeerArgs,
     /// Force on the tool (N, world): fx,fy,fz.
     #[arg(
         long,
@@ -66,14 +66,14 @@ fn main() -> ExitCode {
         );
         return ExitCode::from(exit_code::BAD_INPUT as u8);
     }
-    let flag = match cli.peer.check(Role::Cutter) {
-        Ok(f) => f,
+    let cfg = match cli.peer.config(Role::Cutter) {
+        Ok(c) => c,
         Err(code) => return ExitCode::from(code as u8),
     };
     let mut lp = Constant(
         [cli.force_n[0], cli.force_n[1], cli.force_n[2]],
         cli.ramp_s.max(0.0),
     );
-    let code = serve_peer(Role::Cutter, &cli.peer, flag, &mut lp, |_| exit_code::OK);
+    let code = serve_peer(Role::Cutter, &cfg, &mut lp, |_| exit_code::OK);
     ExitCode::from(code as u8)
 }

@@ -21,9 +21,13 @@ fn main() -> anyhow::Result<()> {
     let t0 = Instant::now();
     let s = cosim_tests::run_inproc(args[1].as_ref(), args[2].as_ref(), &args[3], &args[4])?;
     let total = t0.elapsed().as_secs_f64();
+    let wall = s.runs.first().map_or(0.0, |r| r.wall_s);
+    // One CSV row per step, as scripts/bench-transport.sh counts the steps of the iceoryx2 runs.
+    let csv = std::fs::read_to_string(std::path::Path::new(&args[2]).join("run_initial.csv"))?;
+    let steps = csv.lines().count().saturating_sub(1);
     println!(
-        "inproc steps {} run {:.3} s ({:.2} µs/step), total {:.3} s",
-        s.run.steps, s.wall_s, s.us_per_step, total
+        "inproc steps {steps} run {wall:.3} s ({:.2} µs/step), total {total:.3} s",
+        wall * 1e6 / steps.max(1) as f64
     );
     Ok(())
 }

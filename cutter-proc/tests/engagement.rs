@@ -1,19 +1,21 @@
 //! Nominal tool–stock engagement: the s-range [s_in, s_out] and axial depth where the nominal cylinder tool meets
 //! the stock box, against hand-computed values (vertical tool at half immersion, tilted tools entering a face),
-//! and the job errors of `check_stock` (tool never meets the stock, cut beyond the flutes or the sliced band).
+//! and the job errors of the cutter's check (`checks::check_job`: tool never meets the stock, cut beyond the flutes
+//! or the sliced band).
 
 use std::path::{Path, PathBuf};
 
-use ipc_types::job::{Job, JobError, JobSource};
-use optimiser_proc::engagement::{check_stock, nominal_engagement, Engagement};
-use optimiser_proc::plan::job_trajectory;
+use cutter_proc::checks::check_job;
+use cutter_proc::engagement::{nominal_engagement, Engagement};
+use job::{Job, JobError, JobSource};
 
-fn manifest() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+/// The optimiser's folder, where the shipped jobs are (`jobs/`).
+fn optimiser_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../optimiser-proc")
 }
 
 fn paper_text() -> String {
-    std::fs::read_to_string(manifest().join("jobs/paper-case.toml")).unwrap()
+    std::fs::read_to_string(optimiser_dir().join("jobs/paper-case.toml")).unwrap()
 }
 
 /// The paper-case text with the line of each given key replaced by `key = value` (removed for an empty value);
@@ -52,8 +54,8 @@ fn parse(text: &str) -> (Job, JobSource) {
 }
 
 fn engagement_of(text: &str) -> Option<Engagement> {
-    let (job, _) = parse(text);
-    nominal_engagement(&job, &job_trajectory(&job).unwrap())
+    let (job, src) = parse(text);
+    nominal_engagement(&job, &job.trajectory(&src).unwrap())
 }
 
 fn line_of(text: &str, prefix: &str) -> usize {
@@ -75,9 +77,9 @@ fn assert_close(what: &str, got: f64, want: f64, tol: f64) {
 /// i.e. s ∈ [10, 80] mm; depth = 306.07 − 304.07 = 2 mm.
 #[test]
 fn paper_case_engages_from_10_to_80_mm_at_2_mm_depth() {
-    let (job, src) = Job::load(&manifest().join("jobs/paper-case.toml")).unwrap();
-    let traj = job_trajectory(&job).unwrap();
-    let e = check_stock(&job, &src, &traj).unwrap();
+    let (job, src) = Job::load(&optimiser_dir().join("jobs/paper-case.toml")).unwrap();
+    let traj = job.trajectory(&src).unwrap();
+    let e = check_job(&job, &src).unwrap().engagement;
     assert_close("s_in", e.s_in, 0.010, 1e-9);
     assert_close("s_out", e.s_out, 0.080, 1e-9);
     assert_close("depth", e.max_depth_m, 0.002, 1e-9);
@@ -87,8 +89,8 @@ fn paper_case_engages_from_10_to_80_mm_at_2_mm_depth() {
 /// The G-code version of the paper case is the same pass: same engagement.
 #[test]
 fn paper_case_gcode_job_engages_like_the_straight_job() {
-    let (job, src) = Job::load(&manifest().join("jobs/paper-case-gcode.toml")).unwrap();
-    let e = check_stock(&job, &src, &job_trajectory(&job).unwrap()).unwrap();
+    let (job, src) = Job::load(&optimiser_dir().join("jobs/paper-case-gcode.toml")).unwrap();
+    let e = check_job(&job, &src).unwrap().engagement;
     assert_close("s_in", e.s_in, 0.010, 1e-8);
     assert_close("s_out", e.s_out, 0.080, 1e-8);
     assert_close("depth", e.max_depth_m, 0.002, 1e-9);
@@ -98,8 +100,8 @@ fn paper_case_gcode_job_engages_like_the_straight_job() {
 /// for x ∈ [1452.44, 1468.44] → s ∈ [2, 18] mm, depth 2 mm.
 #[test]
 fn short_coupling_job_engages_from_2_to_18_mm() {
-    let (job, src) = Job::load(&manifest().join("../tests/jobs/short.toml")).unwrap();
-    let e = check_stock(&job, &src, &job_trajectory(&job).unwrap()).unwrap();
+    let (job, src) = Job::load(&optimiser_dir().join("../tests/jobs/short.toml")).unwrap();
+    let e = check_job(&job, &src).unwrap().engagement;
     assert_close("s_in", e.s_in, 0.002, 1e-9);
     assert_close("s_out", e.s_out, 0.018, 1e-9);
     assert_close("depth", e.max_depth_m, 0.002, 1e-9);
@@ -237,13 +239,13 @@ fn invalid_parts(e: JobError) -> (usize, String, String, String) {
 }
 
 #[test]
-fn check_stock_refuses_a_path_that_never_meets_the_stock() {
+fn check_refuses_a_path_that_never_meets_the_stock() {
     let text = edited(&[
         ("start_mm", "[1442.44, 0.0, 310.0]"),
         ("end_mm", "[1532.44, 0.0, 310.0]"),
     ]);
     let (job, src) = parse(&text);
-    let err = check_stock(&job, &src, &job_trajectory(&job).unwrap()).unwrap_err();
+    let err = check_job(&job, &src).unwrap_err();
     let msg = err.to_string();
     let (line, key, value, _) = invalid_parts(err);
     assert_eq!(key, "path.start_mm");
@@ -253,11 +255,11 @@ fn check_stock_refuses_a_path_that_never_meets_the_stock() {
 }
 
 #[test]
-fn check_stock_refuses_a_cut_deeper_than_the_flutes() {
+fn check_refuses_a_cut_deeper_than_the_flutes() {
     // Flutes of 1.5 mm (sliced band 1 mm) against the 2 mm cut.
     let text = edited(&[("flute_length_mm", "1.5"), ("sliced_height_mm", "1.0")]);
     let (job, src) = parse(&text);
-    let err = check_stock(&job, &src, &job_trajectory(&job).unwrap()).unwrap_err();
+    let err = check_job(&job, &src).unwrap_err();
     let msg = err.to_string();
     let (line, key, value, allowed) = invalid_parts(err);
     assert_eq!(key, "tool.flute_length_mm");
@@ -267,10 +269,10 @@ fn check_stock_refuses_a_cut_deeper_than_the_flutes() {
 }
 
 #[test]
-fn check_stock_refuses_a_cut_beyond_the_sliced_band() {
+fn check_refuses_a_cut_beyond_the_sliced_band() {
     let text = edited(&[("sliced_height_mm", "1.5")]);
     let (job, src) = parse(&text);
-    let err = check_stock(&job, &src, &job_trajectory(&job).unwrap()).unwrap_err();
+    let err = check_job(&job, &src).unwrap_err();
     let msg = err.to_string();
     let (line, key, value, allowed) = invalid_parts(err);
     assert_eq!(key, "cutting.sliced_height_mm");
@@ -282,6 +284,6 @@ fn check_stock_refuses_a_cut_beyond_the_sliced_band() {
     );
     // Without the key the cutter's default band (depth + 0.5 mm) covers the cut.
     let (job, src) = parse(&edited(&[("sliced_height_mm", "")]));
-    let e = check_stock(&job, &src, &job_trajectory(&job).unwrap()).unwrap();
+    let e = check_job(&job, &src).unwrap().engagement;
     assert_close("depth", e.max_depth_m, 0.002, 1e-9);
 }

@@ -3,19 +3,20 @@
 //! the tool tip — the cutting window t ∈ [t_m,0, t_m,f] of the paper's error indices (Eqs. 6–7: "the moment the
 //! tool starts and stops cutting").
 //!
-//! Use. The workflow takes [`Engagement::s_in`]..[`Engagement::s_out`] as the common station range of the
-//! accumulated error e_acc = Σ_k ‖e_milling,k‖² (paper Eq. 7) for all runs of a job (initial run, every
+//! Use. The cutter reports the engagement in its Ready answer of the handshake (`crate::node::CutterLoop`),
+//! and the optimiser's workflow takes [`Engagement::s_in`]..[`Engagement::s_out`] as the common station range of
+//! the accumulated error e_acc = Σ_k ‖e_milling,k‖² (paper Eq. 7) for all runs of a job (initial run, every
 //! mirroring iteration, every feedrate trial): the stations are fixed by the nominal geometry, not by where a
-//! particular run happened to report forces, so e_acc values of different runs compare. [`check_stock`] refuses,
-//! before any simulation, a job whose tool never meets the stock or whose cut reaches beyond the flutes or beyond
-//! the band the cutter slices (`cutting.sliced_height_mm`).
+//! particular run happened to report forces, so e_acc values of different runs compare. The cutter's check of
+//! the job ([`crate::checks`]) refuses, before any simulation, a job whose tool never meets the stock or whose
+//! cut reaches beyond the flutes or beyond the band the cutter slices (`cutting.sliced_height_mm`).
 //!
 //! Geometry (SI, world frame). At abscissa s the nominal TCP (tool tip centre) is p(s) and the unit tool axis a
 //! (TCP +z, spindle → tip) is the nominal orientation's z axis (`Path::evaluate_nominal`). A point x of the
 //! world lies at the height u(x) = −(x − p)·a above the tip. The tool is the solid cylinder
 //! {p − a·u + r : u ≥ 0, r ⊥ a, |r| ≤ R} of the tool radius R = D/2, open upwards: the flutes and, beyond the
 //! flute length, a shank/holder of the same radius, so that stock reaching past the flutes is still seen (and
-//! refused by [`check_stock`]). The stock is the box B = [min, max] of `stock` (initial stock, nothing removed).
+//! refused by [`crate::checks`]). The stock is the box B = [min, max] of `stock` (initial stock, nothing removed).
 //!
 //! Per abscissa, the slice of the tool at height u (a disk of radius R centred on c(u) = p − a·u, normal a)
 //! meets B iff g(u) ≤ R, where g(u) is the distance in the slice plane from c(u) to the convex polygon
@@ -34,8 +35,7 @@
 //! exact where the depth is constant or at a sample (the straight passes of the shipped jobs), otherwise low
 //! by at most h·|du_top/ds| (h·tan(ramp angle) on a ramp).
 
-use cutter_proc::node::sliced_height;
-use ipc_types::job::{Job, JobError, JobSource};
+use job::Job;
 use nalgebra::Vector3;
 use trajectory::Trajectory;
 
@@ -263,13 +263,16 @@ fn distance_to_convex_polygon(pts: &mut [[f64; 2]]) -> f64 {
     }
 }
 
-/// Engagement found by sampling, with the abscissa of the deepest sample (for messages).
-struct Found {
-    engagement: Engagement,
-    s_deepest: f64,
+/// Engagement found by sampling, with the abscissa of the deepest sample (for messages) and the number of
+/// samples in s.
+pub(crate) struct Found {
+    pub(crate) engagement: Engagement,
+    pub(crate) s_deepest: f64,
+    pub(crate) samples: u64,
 }
 
-fn find(job: &Job, traj: &Trajectory) -> Option<Found> {
+/// Sample the engagement (see the module doc); None when the tool never meets the stock.
+pub(crate) fn find(job: &Job, traj: &Trajectory) -> Option<Found> {
     let st = StockTool::new(job);
     let path = &traj.path;
     let length = path.length();
@@ -331,85 +334,14 @@ fn find(job: &Job, traj: &Trajectory) -> Option<Found> {
             max_depth_m: depth.max(0.0),
         },
         s_deepest,
+        samples: n as u64 + 1,
     })
 }
 
 /// Where the NOMINAL tool of `job` (radius `tool.diameter_mm`/2, from the tip up the tool axis) meets the
-/// initial stock box along the nominal path of `traj` (normally `plan::job_trajectory(job)`), sampled in s at
-/// ≤ min(0.1 mm, R/10) with bisection-refined ends (see the module doc). None when the tool never meets the
-/// stock.
+/// initial stock box along the nominal path of `traj` (normally the job's nominal trajectory,
+/// `Job::trajectory`), sampled in s at ≤ min(0.1 mm, R/10) with bisection-refined ends (see the module doc).
+/// None when the tool never meets the stock.
 pub fn nominal_engagement(job: &Job, traj: &Trajectory) -> Option<Engagement> {
     find(job, traj).map(|f| f.engagement)
-}
-
-/// [`nominal_engagement`] as a job check before any simulation. Errors ([`JobError::Invalid`], exit code 2):
-/// - the tool never meets the stock — at the path key (`path.program`, else `path.start_mm`);
-/// - the engaged depth exceeds `tool.flute_length_mm` (the stock reaches the shank);
-/// - the engaged depth exceeds the cutter's sliced height (`cutting.sliced_height_mm`, or its default): the
-///   material above the band would make no force in the cutter.
-pub fn check_stock(job: &Job, src: &JobSource, traj: &Trajectory) -> Result<Engagement, JobError> {
-    let mm = |v: f64| v * 1e3;
-    let Some(found) = find(job, traj) else {
-        let key = if job.path.program.is_some() {
-            "path.program"
-        } else {
-            "path.start_mm"
-        };
-        let (lo, hi) = traj.path.bounding_box();
-        return Err(JobError::invalid(
-            src,
-            key,
-            "(the tool never meets the stock)",
-            format!(
-                "a path on which the D{} tool meets the stock box {:?}–{:?} mm (the path spans \
-                 [{:.3}, {:.3}, {:.3}]–[{:.3}, {:.3}, {:.3}] mm)",
-                job.tool.diameter_mm,
-                job.stock.min_mm,
-                job.stock.max_mm,
-                mm(lo.x),
-                mm(lo.y),
-                mm(lo.z),
-                mm(hi.x),
-                mm(hi.y),
-                mm(hi.z)
-            ),
-        ));
-    };
-    let e = found.engagement;
-    let depth = e.max_depth_m;
-    let flute = job.tool.flute_length_mm * 1e-3;
-    let tol = 1e-9;
-    if depth > flute + tol {
-        return Err(JobError::invalid(
-            src,
-            "tool.flute_length_mm",
-            job.tool.flute_length_mm,
-            format!(
-                "a flute length ≥ the engaged depth {:.4} mm (the stock reaches {:.4} mm up the tool at s = {:.2} mm)",
-                mm(depth),
-                mm(depth),
-                mm(found.s_deepest)
-            ),
-        ));
-    }
-    let band = sliced_height(job);
-    if depth > band + tol {
-        let value = match job.cutting.sliced_height_mm {
-            Some(h) => format!("{h}"),
-            None => format!("(default {:.4})", mm(band)),
-        };
-        return Err(JobError::invalid(
-            src,
-            "cutting.sliced_height_mm",
-            value,
-            format!(
-                "a sliced height ≥ the engaged depth {:.4} mm (at s = {:.2} mm): cutting.sliced_height_mm = {:.4} mm \
-                 would leave the cut outside the band where the cutter computes forces",
-                mm(depth),
-                mm(found.s_deepest),
-                mm(band)
-            ),
-        ));
-    }
-    Ok(e)
 }

@@ -1,0 +1,108 @@
+//! The modes of the cutter-proc binary: `run` (join a co-simulation as its cutter) and `standalone` (pose CSV
+//! in, force CSV out). Both check the job first ([`cutter_proc::checks`]); exit codes as in
+//! [`ipc_types::process::EXIT_CODES_HELP`].
+
+use std::path::Path;
+
+use cutter_proc::checks::check_job;
+use cutter_proc::node::{run_standalone, CutterLoop};
+use cutter_proc::setup::engine_from_job;
+use ipc_types::process::{read_text, refuse_peer, serve_peer};
+use ipc_types::{exit_code, Role};
+use job::peer::PeerArgs;
+use job::{Engine, Job};
+
+fn fail(prefix: Option<&str>, code: i32, err: &dyn std::error::Error) -> i32 {
+    ipc_types::process::fail(Role::Cutter, prefix, code, err)
+}
+
+/// The engine: the command line's, else the job's `cutting.engine`, else the default (dexel).
+fn engine_choice(job: &Job, cli: Option<Engine>) -> Engine {
+    cli.or(job.cutting.engine).unwrap_or_default()
+}
+
+/// `run`: join the co-simulation of `peer` as its cutter. A job the cutter's check refuses is answered with a
+/// refusal to the optimiser's handshake (exit 2); otherwise the engine is built and served, its check reported
+/// with Ready. `stl`: write the machined workpiece after a clean shutdown.
+pub fn run(peer: &PeerArgs, engine: Option<Engine>, stl: Option<&Path>) -> i32 {
+    let cfg = match peer.config(Role::Cutter) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let (job, src) = match Job::load(&peer.job) {
+        Ok(j) => j,
+        Err(e) => return fail(Some(&cfg.prefix), exit_code::BAD_INPUT, &e),
+    };
+    let check = match check_job(&job, &src) {
+        Ok(c) => c,
+        Err(e) => return refuse_peer(Role::Cutter, &cfg, &e),
+    };
+    let name = engine_choice(&job, engine);
+    // An engine the job's values cannot build is a refusal of the job, answered in the handshake.
+    let engine = match engine_from_job(&job, name) {
+        Ok(m) => m,
+        Err(e) => return refuse_peer(Role::Cutter, &cfg, &e),
+    };
+    tracing::info!(engine = %name, "cutting engine built");
+    serve_peer(
+        Role::Cutter,
+        &cfg,
+        &mut CutterLoop { engine, check },
+        |lp| match stl.map(|p| lp.engine.export_stl(p)) {
+            Some(Err(e)) => fail(None, exit_code::RUN_FAILED, &e),
+            _ => exit_code::OK,
+        },
+    )
+}
+
+/// `standalone`: the milling forces (CSV `out`) for the TCP states of `poses` (CSV), after the job check.
+pub fn standalone(
+    job: &Path,
+    poses: &Path,
+    out: &Path,
+    engine: Option<Engine>,
+    stl: Option<&Path>,
+) -> i32 {
+    let (job, src) = match Job::load(job) {
+        Ok(j) => j,
+        Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+    };
+    if let Err(e) = check_job(&job, &src) {
+        return fail(None, exit_code::BAD_INPUT, &e);
+    }
+    let text = match read_text(poses) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("cutter-proc: error: {e}");
+            return exit_code::BAD_INPUT;
+        }
+    };
+    let states = match ipc_types::csv::read_tcp(&poses.display().to_string(), &text) {
+        Ok(s) => s,
+        Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+    };
+    let mut eng = match engine_from_job(&job, engine_choice(&job, engine)) {
+        Ok(m) => m,
+        Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
+    };
+    let forces = match run_standalone(eng.as_mut(), &states, job.dt()) {
+        Ok(f) => f,
+        Err(e) => return fail(None, exit_code::RUN_FAILED, &e),
+    };
+    let mut text = String::from(ipc_types::csv::FORCE_COLUMNS);
+    text.push('\n');
+    for f in &forces {
+        text.push_str(&ipc_types::csv::force_row(f));
+        text.push('\n');
+    }
+    if let Err(e) = std::fs::write(out, text) {
+        eprintln!("cutter-proc: error: cannot write {}: {e}", out.display());
+        return exit_code::RUN_FAILED;
+    }
+    if let Some(p) = stl {
+        if let Err(e) = eng.export_stl(p) {
+            return fail(None, exit_code::RUN_FAILED, &e);
+        }
+    }
+    exit_code::OK
+}

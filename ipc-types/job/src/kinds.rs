@@ -1,0 +1,100 @@
+//! The named choices of a co-simulation: the cutting engine, the robot model and the workflow stage. Each is an
+//! enum read from the job file (lowercase names) and from the command line (clap value enums), never a string
+//! compared at run time.
+
+use serde::{Deserialize, Serialize};
+
+/// Cutting engine of cutter-proc.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, clap::ValueEnum, Default,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// Closed-form engagement of the tool with the stock box (f_z·sin φ chip thickness); no material removal.
+    Analytic,
+    /// Tri-dexel stock cut as the tool moves (the default).
+    #[default]
+    Dexel,
+}
+
+/// Robot model of robot-proc.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, clap::ValueEnum, Default,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum RobotModel {
+    /// Rigid robot: the TCP follows the setpoint exactly.
+    Rigid,
+    /// Flexible multibody model (joint spring-dampers, flexible arm and forearm; the default).
+    #[default]
+    Flexible,
+}
+
+/// Stage of the correction workflow, in order.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Deserialize,
+    Serialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Stage {
+    /// The CAM trajectory as given.
+    Initial,
+    /// After iterative path compensation (mirroring).
+    Compensated,
+    /// After the feedrate optimisation of the troubled areas.
+    Optimised,
+}
+
+impl Engine {
+    /// Name as in the job file and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Analytic => "analytic",
+            Engine::Dexel => "dexel",
+        }
+    }
+}
+
+impl RobotModel {
+    /// Name as in the job file and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            RobotModel::Rigid => "rigid",
+            RobotModel::Flexible => "flexible",
+        }
+    }
+}
+
+impl Stage {
+    /// Every stage, in order.
+    pub const ALL: [Stage; 3] = [Stage::Initial, Stage::Compensated, Stage::Optimised];
+
+    /// Name as in file names, `summary.json` and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Initial => "initial",
+            Stage::Compensated => "compensated",
+            Stage::Optimised => "optimised",
+        }
+    }
+}
+
+macro_rules! display_by_name {
+    ($($t:ty),*) => {$(
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    )*};
+}
+display_by_name!(Engine, RobotModel, Stage);

@@ -1,0 +1,109 @@
+//! The job shared by every process of a co-simulation: tool, cutting conditions, stock, robot placement, path,
+//! simulation step, compensation settings. Each process reads the same job file and takes its part, so a
+//! swapped-in process needs only this crate and the contract (`ipc-types`).
+//!
+//! Units at the file boundary are the shop-floor ones written in each key's name (mm, deg, rpm, MPa, N/mm, s);
+//! [`Job`] accessors convert to SI once. Unknown keys, missing fields, wrong types and out-of-range values are
+//! errors naming the file, the line and the key (exit code 2 in the binaries).
+//!
+//! A [`Job`] is built whole at load time ([`Job::load`], [`Job::parse`]): the file is validated and its G-code
+//! program (`path.program`, relative to the job file's folder; ISO 6983 subset, `trajectory::gcode`) is read
+//! and parsed, so that every process sees the same path and a G-code error is bad input too, located in the
+//! program file. What a job means physically — where its path reaches, where its tool meets the stock — is
+//! checked by the process that owns the model (the robot, the cutter), not here.
+//!
+//! Modules: [`source`] (file text, located errors), [`schema`] (the sections as written), `validate` (range
+//! checks), [`frames`] (one RPY convention, program frame, robot placement), `path` (endpoints, points,
+//! nominal trajectory), [`kinds`] (engine, robot model, stage), [`peer`] (what every binary shares at its
+//! command line).
+
+pub mod frames;
+pub mod kinds;
+mod path;
+pub mod peer;
+pub mod schema;
+pub mod source;
+mod validate;
+
+use std::path::Path;
+
+pub use frames::{mm3, tool_orientation};
+pub use kinds::{Engine, RobotModel, Stage};
+pub use schema::{
+    CompensationSection, CuttingSection, PathSection, RobotSection, SimulationSection,
+    StockSection, ToolSection,
+};
+pub use source::{JobError, JobSource};
+pub use trajectory::Program;
+
+/// A validated job, with its program read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    pub simulation: SimulationSection,
+    pub tool: ToolSection,
+    pub cutting: CuttingSection,
+    pub stock: StockSection,
+    pub robot: RobotSection,
+    pub path: PathSection,
+    /// Optional: path compensation settings.
+    pub compensation: Option<CompensationSection>,
+    /// The parsed `path.program` (program frame, SI); `None` for a straight pass.
+    pub program: Option<Program>,
+}
+
+impl Job {
+    /// Read, parse and validate a job file.
+    pub fn load(path: &Path) -> Result<(Job, JobSource), JobError> {
+        let text = std::fs::read_to_string(path).map_err(|source| JobError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let src = JobSource {
+            file: path.display().to_string(),
+            text,
+        };
+        let job = Job::parse(&src)?;
+        Ok((job, src))
+    }
+
+    /// Parse and validate job text; a `path.program` is read and parsed relative to the folder of `src.file`.
+    pub fn parse(src: &JobSource) -> Result<Job, JobError> {
+        let file: schema::JobFile = toml::from_str(&src.text).map_err(|e| src.toml_error(&e))?;
+        file.validate(src)?;
+        let program = path::load_program(&file.path, src)?;
+        Ok(Job {
+            simulation: file.simulation,
+            tool: file.tool,
+            cutting: file.cutting,
+            stock: file.stock,
+            robot: file.robot,
+            path: file.path,
+            compensation: file.compensation,
+            program,
+        })
+    }
+
+    /// Time step (s).
+    pub fn dt(&self) -> f64 {
+        self.simulation.dt_s
+    }
+
+    /// Number of flutes.
+    pub fn flutes(&self) -> usize {
+        self.tool.pitch_deg.len()
+    }
+
+    /// Spindle speed Ω (rad/s).
+    pub fn spindle_speed(&self) -> f64 {
+        self.cutting.spindle_speed_rpm * 2.0 * std::f64::consts::PI / 60.0
+    }
+
+    /// Nominal feed rate v_f = f_z · z · N (m/s).
+    pub fn feed_rate(&self) -> f64 {
+        self.cutting.feed_per_tooth_mm
+            * 1e-3
+            * self.flutes() as f64
+            * self.cutting.spindle_speed_rpm
+            / 60.0
+    }
+}

@@ -1,0 +1,149 @@
+//! The sections of a job file as written (TOML, shop-floor units in the key names: mm, deg, rpm, MPa, N/mm, s).
+//! Optional keys are `Option`s whose defaults are documented on each field; [`crate::Job`] converts to SI.
+
+use serde::Deserialize;
+
+use crate::kinds::{Engine, RobotModel};
+
+/// A whole job file as written; [`crate::Job::parse`] validates it and reads its program.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct JobFile {
+    pub simulation: SimulationSection,
+    pub tool: ToolSection,
+    pub cutting: CuttingSection,
+    pub stock: StockSection,
+    pub robot: RobotSection,
+    pub path: PathSection,
+    #[serde(default)]
+    pub compensation: Option<CompensationSection>,
+}
+
+/// Simulation settings.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// Time step dt (s); paper: 1e-4.
+    pub dt_s: f64,
+}
+
+/// Cutting tool (flat-end mill).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ToolSection {
+    /// Diameter (mm).
+    pub diameter_mm: f64,
+    /// Pitch angles between consecutive flutes (deg); one per flute, summing to 360.
+    pub pitch_deg: Vec<f64>,
+    /// Helix angle (deg).
+    pub helix_deg: f64,
+    /// Flute (cutting) length (mm).
+    pub flute_length_mm: f64,
+}
+
+/// Cutting conditions and force model coefficients (paper Eq. 2).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CuttingSection {
+    /// Spindle speed N (rpm).
+    pub spindle_speed_rpm: f64,
+    /// Feed per tooth f_z (mm/tooth); feed rate = f_z · flutes · N.
+    pub feed_per_tooth_mm: f64,
+    /// Number of axial tool slices.
+    pub axial_slices: usize,
+    /// Shear coefficients K_tc, K_rc, K_ac (MPa = N/mm²).
+    pub shear_coefficients_mpa: [f64; 3],
+    /// Edge coefficients K_te, K_re, K_ae (N/mm).
+    pub edge_coefficients_n_per_mm: [f64; 3],
+    /// Cutting engine for cutter-proc: "analytic" or "dexel" (default: the binary's default, dexel).
+    #[serde(default)]
+    pub engine: Option<Engine>,
+    /// Dexel spacing (mm) of the tri-dexel engine (default: the engine's default).
+    #[serde(default)]
+    pub dexel_spacing_mm: Option<f64>,
+    /// Height of the axial band above the tool tip cut into `axial_slices` slices (mm); material above it makes
+    /// no force. Default: the stock's height above the tool tip at the path start plus 0.5 mm.
+    #[serde(default)]
+    pub sliced_height_mm: Option<f64>,
+}
+
+/// Workpiece stock, an axis-aligned box in the world frame.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StockSection {
+    /// Minimum corner (mm).
+    pub min_mm: [f64; 3],
+    /// Maximum corner (mm).
+    pub max_mm: [f64; 3],
+}
+
+/// Robot placement and tool mounting.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// Robot model for robot-proc: "rigid" or "flexible" (default: the binary's default, flexible).
+    #[serde(default)]
+    pub model: Option<RobotModel>,
+    /// Position of the robot's floor mount in the world (mm).
+    pub base_position_mm: [f64; 3],
+    /// Orientation of the floor mount, roll-pitch-yaw (deg).
+    pub base_rpy_deg: [f64; 3],
+    /// Translation flange → TCP (tool tip) in the flange frame (mm): spindle + tool length.
+    pub tool_offset_mm: [f64; 3],
+    /// Joint configuration the first inverse-kinematics solution is chosen nearest to (deg).
+    pub reference_configuration_deg: [f64; 6],
+}
+
+/// Tool path: either a straight pass `start_mm` → `end_mm` at the job's feed v_f = f_z·z·N, or a G-code
+/// `program` (ISO 6983 subset, `trajectory::gcode`) placed in the world by `program_origin_mm` /
+/// `program_rpy_deg`, at the feeds of its F words. Exactly one of the two forms is given.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PathSection {
+    /// Start of the straight TCP path (mm, world). Required without `program`, refused with it.
+    #[serde(default)]
+    pub start_mm: Option<[f64; 3]>,
+    /// End of the straight TCP path (mm, world). Required without `program`, refused with it.
+    #[serde(default)]
+    pub end_mm: Option<[f64; 3]>,
+    /// G-code program of the tool path, a file name relative to the job file's folder (or absolute). One
+    /// machining pass: rapids only before the first and after the last feed move. Default: none (straight).
+    #[serde(default)]
+    pub program: Option<String>,
+    /// Origin of the program frame in the world (mm). Only with `program`; default [0, 0, 0].
+    #[serde(default)]
+    pub program_origin_mm: Option<[f64; 3]>,
+    /// Orientation of the program frame in the world, roll-pitch-yaw (deg; R = Rz(yaw)·Ry(pitch)·Rx(roll), as
+    /// `robot.base_rpy_deg`). Only with `program`; default [0, 0, 0].
+    #[serde(default)]
+    pub program_rpy_deg: Option<[f64; 3]>,
+    /// Direction of the tool axis (TCP +z, spindle → tip) in the world; normalised on read.
+    pub tool_axis: [f64; 3],
+    /// Largest length of an elementary Hermite section between two nodes (mm). Default 1.
+    #[serde(default)]
+    pub node_spacing_mm: Option<f64>,
+    /// Path acceleration limit of the jerk-limited LSPB profile (m/s²). Default 1.
+    #[serde(default)]
+    pub max_acceleration_m_s2: Option<f64>,
+    /// Path jerk limit of the profile (m/s³). Default 10.
+    #[serde(default)]
+    pub max_jerk_m_s3: Option<f64>,
+}
+
+/// Path compensation settings (mirroring).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CompensationSection {
+    /// Largest number of mirroring iterations (co-simulations after the initial run). Default 6.
+    #[serde(default)]
+    pub max_iterations: Option<usize>,
+    /// Relaxation factor λ of the node update δ ← δ + λ·e. Default 1.
+    #[serde(default)]
+    pub relaxation: Option<f64>,
+    /// Station spacing in s for the accumulated error, Eq. 7 (mm). Default 0.1.
+    #[serde(default)]
+    pub station_spacing_mm: Option<f64>,
+    /// Acceptance threshold of the error (µm), the TX200 repeatability. Default 50.
+    #[serde(default)]
+    pub threshold_um: Option<f64>,
+}

@@ -1,0 +1,351 @@
+//! The offline correction workflow of the paper's Fig. 1 over one process set. Here: the [`Workflow`] (the
+//! connection, the results folder, what was produced so far), its settings ([`WorkflowParams`]), its failures
+//! ([`StageError`]) and the plumbing every stage shares — one co-simulation with its metrics, the record of a
+//! finished stage (its CSV, `summary.json`, the figures). The stages follow, one file each, in the order of
+//! Fig. 1, each stage one or more co-simulations over the same process set:
+//!
+//! 1. `initial` ([`Workflow::initial`]) — the CAM trajectory as is;
+//! 2. `compensated` ([`Workflow::compensated`]) — iterative mirroring of the path nodes
+//!    ([`crate::compensation`]) until the accumulated error (Eq. 7) stops improving;
+//! 3. `optimised` ([`Workflow::optimised`], module [`optimised`]) — feedrate optimisation in troubled areas
+//!    (§2.2, Fig. 2); with several moving-average windows, the window-size study of §3
+//!    ([`Workflow::window_study`]) runs it once per window and keeps the best;
+//!
+//! then the corrected program of the last stage ([`Workflow::export`]: `corrected.nc`,
+//! `corrected_setpoints.csv`). What `summary.json` holds, and the terminal tables, are in [`summary`].
+//!
+//! After every stage the results folder is brought up to date — one CSV per stage run, `summary.json` with
+//! `stages.<name>` metrics and gains and the Table 2 gains, the figures of the stages so far — so a later
+//! failure keeps what earlier stages wrote. Every run is evaluated on the same stations: the job's nominal
+//! engagement range, reported by cutter-proc in the handshake ([`crate::metrics`], "Common station range").
+//!
+//! # Re-simulation from checkpoints (a design, not implemented)
+//! Every objective evaluation of the feedrate stage changes the trajectory only inside the troubled sections and
+//! after them, so a run could start from the state just before the first section instead of from the beginning.
+//! What exists: runs are independent `RunStart` commands; the cutter honours their `reset` flag (1 = fresh stock;
+//! the robot always restarts at the first setpoint's equilibrium); each run numbers its steps from 0 with times
+//! n·dt; both models keep their whole state in a `Data`-style struct (robot: joint and flexible DOF state of the
+//! generalised-α integrator; cutter: the tri-dexel grids), so a copy is a state snapshot. What a checkpoint needs
+//! on top: a `Snapshot{step}` / `Restore{id}` pair of control messages that make robot-proc and cutter-proc copy
+//! and restore that state, a `RunStart` field giving the first step index (so that steps and times continue those
+//! of the checkpoint), the robot honouring `reset = 0`, and `Workflow::simulate` starting the setpoint stream at
+//! the checkpoint's step and splicing the records before it from the reference run.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use ipc_types::{CosimError, Transport};
+use job::{Job, JobError, JobSource, Stage};
+use trajectory::Trajectory;
+
+use crate::compensation::CompensationParams;
+use crate::cosim::Cosim;
+use crate::metrics::{
+    stage_metrics_in, ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics,
+};
+use crate::plan::{plan_from, Plan};
+use crate::record::{records, run_csv, write_file, StepRecord};
+
+use summary::{RunLog, Summary};
+
+mod compensated;
+mod export;
+mod initial;
+pub mod optimised;
+pub mod summary;
+mod window_study;
+
+/// Failure of the workflow.
+#[derive(Debug, thiserror::Error)]
+pub enum StageError {
+    /// The job is invalid (exit code 2).
+    #[error(transparent)]
+    Job(#[from] JobError),
+    /// The co-simulation failed.
+    #[error(transparent)]
+    Cosim(#[from] CosimError),
+    /// The trajectory could not be built or edited.
+    #[error("trajectory: {0}")]
+    Trajectory(#[from] trajectory::TrajectoryError),
+    /// A metric could not be computed (e.g. the tool never cut).
+    #[error("metrics of stage {stage}: {source}")]
+    Metrics { stage: Stage, source: MetricsError },
+    /// An output could not be written.
+    #[error("cannot write {path}: {message}")]
+    Io { path: PathBuf, message: String },
+    /// The feedrate stage could not be set up or run (troubled areas, Nelder–Mead).
+    #[error("feedrate stage: {0}")]
+    Feedrate(String),
+}
+
+impl StageError {
+    /// Exit code of the binary for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            StageError::Job(_) => ipc_types::exit_code::BAD_INPUT,
+            StageError::Cosim(c) => c.exit_code(),
+            _ => ipc_types::exit_code::RUN_FAILED,
+        }
+    }
+}
+
+/// Workflow settings (from the job's `[compensation]` section and the CLI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorkflowParams {
+    /// Metrics (station spacing, threshold, histogram bins).
+    pub metrics: MetricsParams,
+    /// Mirroring.
+    pub compensation: CompensationParams,
+    /// Run the compensation stage.
+    pub compensate: bool,
+    /// Run the feedrate stage.
+    pub optimise: bool,
+}
+
+impl WorkflowParams {
+    /// Defaults overridden by the job's `[compensation]` section.
+    pub fn from_job(job: &Job) -> Self {
+        let mut metrics = MetricsParams::default();
+        let mut compensation = CompensationParams::default();
+        if let Some(c) = &job.compensation {
+            if let Some(v) = c.max_iterations {
+                compensation.max_iterations = v;
+            }
+            if let Some(v) = c.relaxation {
+                compensation.relaxation = v;
+            }
+            if let Some(v) = c.station_spacing_mm {
+                metrics.station_spacing_m = v * 1e-3;
+            }
+            if let Some(v) = c.threshold_um {
+                metrics.threshold_m = v * 1e-6;
+            }
+        }
+        Self {
+            metrics,
+            compensation,
+            compensate: true,
+            optimise: true,
+        }
+    }
+}
+
+/// One simulated trajectory with its results.
+#[derive(Debug, Clone)]
+pub struct Simulated {
+    /// The trajectory (path with node displacements, profile with overlays).
+    pub trajectory: Trajectory,
+    /// Its setpoints.
+    pub plan: Plan,
+    /// Per-step records.
+    pub records: Vec<StepRecord>,
+    /// Metrics.
+    pub metrics: StageMetrics,
+}
+
+/// The workflow's state: the connection, the results folder and what was produced so far.
+pub struct Workflow<'a, T: Transport> {
+    /// The co-simulation.
+    pub cosim: &'a mut Cosim<T>,
+    /// The job.
+    pub job: &'a Job,
+    /// Results folder.
+    pub out: PathBuf,
+    /// Settings.
+    pub params: WorkflowParams,
+    /// Summary written after each stage.
+    pub summary: Summary,
+    /// Common s-range (m) of the accumulated-error stations of every run: the job's nominal engagement
+    /// (reported by cutter-proc, [`Cosim::engagement`]), set by [`Self::initial`]; `None` = each run's own
+    /// cutting interval.
+    pub station_range: Option<(f64, f64)>,
+    /// The stages finished so far, in order (for the figures drawn after each stage).
+    finished: Vec<(Stage, Simulated)>,
+    started: Instant,
+    /// Called with a line of progress text after each co-simulation.
+    pub on_run: Box<dyn FnMut(&RunLog) + 'a>,
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> StageError {
+    StageError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Error samples of a run's records (error reference: the nominal path at the commanded s).
+fn error_samples(recs: &[StepRecord]) -> Vec<ErrorSample> {
+    recs.iter()
+        .map(|r| ErrorSample {
+            t: r.t,
+            s: r.s,
+            error: r.error(),
+            in_cut: r.in_cut,
+        })
+        .collect()
+}
+
+/// The job's nominal trajectory and its setpoints. What the job means for the robot (reach) and the cutter
+/// (engagement) is checked by those processes, which report in the handshake.
+pub fn prepare_trajectory(job: &Job, src: &JobSource) -> Result<(Trajectory, Plan), JobError> {
+    let traj = job.trajectory(src)?;
+    let plan = plan_from(&traj, job.dt())
+        .map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
+    Ok((traj, plan))
+}
+
+impl<'a, T: Transport> Workflow<'a, T> {
+    /// A workflow writing into `out`.
+    pub fn new(
+        cosim: &'a mut Cosim<T>,
+        job_file: &str,
+        job: &'a Job,
+        out: &Path,
+        params: WorkflowParams,
+    ) -> Self {
+        let summary = Summary {
+            job: job_file.to_string(),
+            dt_s: job.dt(),
+            feed_mm_s: job.feed_rate() * 1e3,
+            threshold_um: params.metrics.threshold_m * 1e6,
+            station_spacing_mm: params.metrics.station_spacing_m * 1e3,
+            station_range_mm: None,
+            stages: Default::default(),
+            gains: Gains::default(),
+            runs: Vec::new(),
+            co_simulations: 0,
+            wall_s: 0.0,
+            feedrate: None,
+            window_study: None,
+        };
+        Self {
+            cosim,
+            job,
+            out: out.to_path_buf(),
+            params,
+            summary,
+            station_range: None,
+            finished: Vec::new(),
+            started: Instant::now(),
+            on_run: Box::new(|_| {}),
+        }
+    }
+
+    /// Simulate a trajectory once and compute its metrics.
+    fn simulate(
+        &mut self,
+        traj: &Trajectory,
+        stage: Stage,
+        iteration: usize,
+    ) -> Result<Simulated, StageError> {
+        let plan = plan_from(traj, self.job.dt())?;
+        let t0 = Instant::now();
+        let trace = self.cosim.run(&plan.setpoints, plan.dt, |_| {})?;
+        let wall_s = t0.elapsed().as_secs_f64();
+        let recs = records(&plan, &trace);
+        let cycle = (plan.setpoints.len().saturating_sub(1)) as f64 * plan.dt;
+        let samples = error_samples(&recs);
+        let metrics = stage_metrics_in(&samples, cycle, &self.params.metrics, self.station_range)
+            .map_err(|source| StageError::Metrics { stage, source })?;
+        let log = RunLog {
+            stage,
+            iteration,
+            cord_error_um: metrics.cord_error_um,
+            accumulated_error_mm2: metrics.accumulated_error_mm2,
+            share_below_threshold: metrics.share_below_threshold,
+            wall_s,
+        };
+        (self.on_run)(&log);
+        self.summary.runs.push(log);
+        self.summary.co_simulations += 1;
+        Ok(Simulated {
+            trajectory: traj.clone(),
+            plan,
+            records: recs,
+            metrics,
+        })
+    }
+
+    /// Record a finished stage: its CSV, the summary (with the gains of every stage so far) and the figures of
+    /// the stages so far — all of it stays on disk if a later stage fails.
+    fn finish_stage(&mut self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
+        let name = stage.name();
+        let csv = self.out.join(format!("run_{name}.csv"));
+        write_file(&csv, &run_csv(&sim.records)).map_err(|e| io_err(&csv, e))?;
+        self.summary
+            .stages
+            .insert(name.to_string(), sim.metrics.clone());
+        let st = &mut self.summary.stages;
+        let (i, c, o) = (
+            st.get(Stage::Initial.name()).cloned(),
+            st.get(Stage::Compensated.name()).cloned(),
+            st.get(Stage::Optimised.name()).cloned(),
+        );
+        self.summary.gains = Gains::from_stages(i.as_ref(), c.as_ref(), o.as_ref());
+        if let Some(m) = st.get_mut(Stage::Compensated.name()) {
+            m.gains = Some(Gains::from_stages(i.as_ref(), c.as_ref(), None));
+        }
+        if let Some(m) = st.get_mut(Stage::Optimised.name()) {
+            m.gains = Some(self.summary.gains);
+        }
+        self.finished.retain(|(n, _)| *n != stage);
+        self.finished.push((stage, sim.clone()));
+        self.write_summary()?;
+        self.plot()
+    }
+
+    /// Write `summary.json` (with the wall time so far).
+    pub fn write_summary(&mut self) -> Result<(), StageError> {
+        self.summary.wall_s = self.started.elapsed().as_secs_f64();
+        let p = self.out.join("summary.json");
+        self.summary.write(&p).map_err(|e| io_err(&p, e))
+    }
+
+    /// Figures of the stages finished so far: error along s, error distribution, speed profile.
+    fn plot(&self) -> Result<(), StageError> {
+        let sims = &self.finished;
+        let series: Vec<(&str, Vec<(f64, f64)>)> = sims
+            .iter()
+            .map(|(n, s)| {
+                // Over the common station range (the error of the path where the tool meets the stock), else
+                // the in-cut samples.
+                let keep = |r: &StepRecord| match self.station_range {
+                    Some((a, b)) => r.s >= a && r.s <= b,
+                    None => r.in_cut,
+                };
+                let pts = s
+                    .records
+                    .iter()
+                    .filter(|r| keep(r))
+                    .map(|r| (r.s, r.error().norm()))
+                    .collect();
+                (n.name(), pts)
+            })
+            .collect();
+        let refs: Vec<(&str, &[(f64, f64)])> =
+            series.iter().map(|(n, p)| (*n, p.as_slice())).collect();
+        let stem = self.out.join("error_along_s");
+        crate::plots::plot_error_along_s(&stem, &refs, self.params.metrics.threshold_m)
+            .map_err(|e| io_err(&stem, e))?;
+        let hists: Vec<(&str, &crate::metrics::Histogram)> = sims
+            .iter()
+            .map(|(n, s)| (n.name(), &s.metrics.histogram))
+            .collect();
+        let stem = self.out.join("error_distribution");
+        crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?;
+        let feeds: Vec<(&str, Vec<(f64, f64)>)> = sims
+            .iter()
+            .map(|(n, s)| {
+                (
+                    n.name(),
+                    s.plan.setpoints.iter().map(|p| (p.s, p.feed)).collect(),
+                )
+            })
+            .collect();
+        let refs: Vec<(&str, &[(f64, f64)])> =
+            feeds.iter().map(|(n, p)| (*n, p.as_slice())).collect();
+        let stem = self.out.join("speed_profile");
+        crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?;
+        Ok(())
+    }
+}

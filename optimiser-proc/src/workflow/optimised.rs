@@ -1,0 +1,170 @@
+//! Stage 3 of the paper's Fig. 1: feedrate optimisation in the troubled areas (§2.2, Fig. 2). The error of the
+//! compensated run is moving-averaged and the path sections where it stays above the threshold are the troubled
+//! areas ([`crate::feedrate::troubled`]); each gets one local LSPB speed level (an overlay of the profile,
+//! Eq. 5), chosen by a bounded Nelder–Mead search ([`crate::feedrate::simplex`]) on the accumulated error
+//! (Eq. 7) after re-compensating the sections at every evaluation — optionally weighted by the cycle time.
+
+use ipc_types::Transport;
+use job::Stage;
+
+use crate::feedrate::{
+    centred_moving_average, minimise, troubled_sections, FeedrateError, NelderMeadParams,
+    OptimiseError, TroubledAreaParams,
+};
+
+use super::summary::FeedrateReport;
+use super::{Simulated, StageError, Workflow};
+
+/// Feedrate stage settings (paper §2.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeedrateParams {
+    /// Moving-average window of ‖e‖ in trajectory time (s). Default 0.1 (the paper's "50 to 300" studied range).
+    pub window: f64,
+    /// Troubled-area detection (threshold, padding, merging).
+    pub troubled: TroubledAreaParams,
+    /// Feed bounds as fractions of the nominal feed. Default [0.5, 1.5].
+    pub bounds: [f64; 2],
+    /// Mirroring iterations inside each objective evaluation (re-compensation of the sections). Default 2.
+    pub recompensation_iterations: usize,
+    /// Nelder–Mead settings (evaluation budget default 16).
+    pub nelder_mead: NelderMeadParams,
+    /// Weight w of the cycle time in the objective (–), default 0 as in the paper:
+    /// f = e_acc · (1 + w · (T / T_compensated − 1)), T the cycle time of the evaluated trajectory.
+    pub cycle_time_weight: f64,
+}
+
+impl Default for FeedrateParams {
+    fn default() -> Self {
+        let nelder_mead = NelderMeadParams {
+            max_evaluations: 16,
+            ..Default::default()
+        };
+        Self {
+            window: 0.1,
+            troubled: Default::default(),
+            bounds: [0.5, 1.5],
+            recompensation_iterations: 2,
+            nelder_mead,
+            cycle_time_weight: 0.0,
+        }
+    }
+}
+
+impl<T: Transport> Workflow<'_, T> {
+    /// Stage 3: local LSPB levels on the troubled areas of the compensated run, chosen by bounded Nelder–Mead on
+    /// the accumulated error after re-compensating the sections at each evaluation (paper Fig. 2). The report
+    /// goes to `summary.feedrate`.
+    pub fn optimised(
+        &mut self,
+        compensated: &Simulated,
+        fp: &FeedrateParams,
+    ) -> Result<Simulated, StageError> {
+        let recs = &compensated.records;
+        let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
+        let s: Vec<f64> = recs.iter().map(|r| r.s).collect();
+        let e: Vec<f64> = recs.iter().map(|r| r.error().norm()).collect();
+        let fe = |e: FeedrateError| StageError::Feedrate(e.to_string());
+        let avg = centred_moving_average(&t, &e, fp.window).map_err(fe)?;
+        // Sections only where the tool meets the stock (the common station range, i.e. the nominal engagement,
+        // else the compensated run's cutting range) and where the speed profile has left its start ramp and not
+        // begun its stop ramp: an overlay cannot overlap those transitions.
+        let (a, b) = self
+            .station_range
+            .or_else(|| crate::compensation::cut_range(recs))
+            .unwrap_or((0.0, 0.0));
+        let tr = compensated.trajectory.profile.transitions();
+        let ramp_end = tr.iter().find(|t| t.v_from == 0.0).map_or(a, |t| t.s_end);
+        let ramp_start = tr
+            .iter()
+            .rev()
+            .find(|t| t.v_to == 0.0)
+            .map_or(b, |t| t.s_start);
+        let (a, b) = (a.max(ramp_end), b.min(ramp_start));
+        let sections = troubled_sections(&s, &avg, [a, b], &fp.troubled).map_err(fe)?;
+        let v = self.job.feed_rate();
+        let mut report = FeedrateReport {
+            sections: sections
+                .iter()
+                .map(|x| (x.s_a * 1e3, x.s_b * 1e3, x.peak_error * 1e6))
+                .collect(),
+            levels_mm_s: Vec::new(),
+            evaluations: Vec::new(),
+            stop: String::new(),
+            at_nominal_feed: None,
+        };
+        if sections.is_empty() {
+            report.stop =
+                "no troubled area: the moving-averaged error stays below the threshold".into();
+            self.summary.feedrate = Some(report);
+            let sim = compensated.clone();
+            self.finish_stage(Stage::Optimised, &sim)?;
+            return Ok(sim);
+        }
+        let secs: Vec<(f64, f64)> = sections.iter().map(|x| (x.s_a, x.s_b)).collect();
+        let n = secs.len();
+        let lo = vec![fp.bounds[0] * v; n];
+        let hi = vec![fp.bounds[1] * v; n];
+        let x0 = vec![v; n];
+        let penalty = compensated.metrics.accumulated_error_mm2 * 1e3 + 1.0;
+        let mut best: Option<(f64, Simulated)> = None;
+        let result = minimise(
+            |levels: &[f64]| -> Result<(f64, f64), StageError> {
+                let mut traj = compensated.trajectory.clone();
+                let overlays: Vec<trajectory::Overlay> = secs
+                    .iter()
+                    .zip(levels)
+                    .map(|((sa, sb), l)| trajectory::Overlay::inside(*sa, *sb, *l))
+                    .collect();
+                if traj.set_overlays(&overlays).is_err() {
+                    // Section too short for the blends to this level: infeasible point.
+                    return Ok((penalty, f64::NAN));
+                }
+                let k = self.summary.runs.len();
+                let first = self.simulate(&traj, Stage::Optimised, k)?;
+                let sim = self.compensate_from(
+                    first,
+                    Stage::Optimised,
+                    fp.recompensation_iterations,
+                    Some(&secs),
+                )?;
+                let t_ratio =
+                    sim.metrics.cycle_time_s / compensated.metrics.cycle_time_s.max(1e-12);
+                let f = sim.metrics.accumulated_error_mm2
+                    * (1.0 + fp.cycle_time_weight * (t_ratio - 1.0));
+                let cord = sim.metrics.cord_error_um;
+                if best.as_ref().is_none_or(|(bf, _)| f < *bf) {
+                    best = Some((f, sim));
+                }
+                Ok((f, cord))
+            },
+            &x0,
+            &lo,
+            &hi,
+            &fp.nelder_mead,
+        );
+        let res = match result {
+            Ok(r) => r,
+            Err(OptimiseError::Objective { error, .. }) => return Err(error),
+            Err(e) => return Err(StageError::Feedrate(format!("{e:?}"))),
+        };
+        // (Not reported when the nominal levels were infeasible: the logged value is then the penalty.)
+        report.at_nominal_feed = res
+            .log
+            .iter()
+            .find(|ev| ev.x == x0 && ev.extra.is_finite())
+            .map(|ev| (ev.f, ev.extra));
+        // No feasible point at all: the compensated trajectory stays, at the nominal feed.
+        let chosen = if best.is_some() { &res.x_best } else { &x0 };
+        report.levels_mm_s = chosen.iter().map(|x| x * 1e3).collect();
+        report.evaluations = res
+            .log
+            .iter()
+            .map(|ev| (ev.x.iter().map(|x| x * 1e3).collect(), ev.f, ev.extra))
+            .collect();
+        report.stop = format!("{:?} after {} evaluations", res.stop, res.evaluations);
+        self.summary.feedrate = Some(report);
+        let sim = best.map(|(_, s)| s).unwrap_or_else(|| compensated.clone());
+        self.finish_stage(Stage::Optimised, &sim)?;
+        Ok(sim)
+    }
+}

@@ -1,0 +1,211 @@
+//! `summary.json` — what the workflow records of a job, rewritten after every stage: the metrics of each stage
+//! (cord error, paper Eq. 6; accumulated error, Eq. 7; RMS, share below the threshold, distribution of Fig. 5),
+//! the gains of the paper's Table 2, every co-simulation run, the feedrate stage's report (§2.2) and the
+//! window-size study (§3) — and the terminal tables printed at the end of a run.
+//!
+//! The JSON is `serde_json::to_string_pretty` of [`Summary`], whose keys come out in the order of the fields
+//! declared here (`stages` is keyed by the stage name, hence in alphabetical order).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use job::Stage;
+use serde::Serialize;
+
+use crate::metrics::{Gains, StageMetrics};
+use crate::record::write_file;
+
+/// Record of one co-simulation of the workflow.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunLog {
+    /// Stage it belongs to.
+    pub stage: Stage,
+    /// Index within the stage.
+    pub iteration: usize,
+    /// Cord error (µm).
+    pub cord_error_um: f64,
+    /// Accumulated error (mm²).
+    pub accumulated_error_mm2: f64,
+    /// Share of stations below the threshold.
+    pub share_below_threshold: f64,
+    /// Wall time of the co-simulation (s).
+    pub wall_s: f64,
+}
+
+/// What the feedrate stage found and chose (`summary.json` → `feedrate`).
+///
+/// The fields are declared in alphabetical order on purpose: the report used to be stored as a
+/// `serde_json::Value`, whose object keys are sorted, and `summary.json` keeps that order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FeedrateReport {
+    /// The evaluation with every level at the nominal feed — the re-compensation of the sections alone, without
+    /// any speed change: (accumulated error mm², cord error µm). The gain of the speed change itself is the
+    /// optimised stage against this baseline.
+    pub at_nominal_feed: Option<(f64, f64)>,
+    /// Every objective evaluation: levels (mm/s), accumulated error (mm²), cord error (µm).
+    pub evaluations: Vec<(Vec<f64>, f64, f64)>,
+    /// Chosen speed levels (mm/s), one per section.
+    pub levels_mm_s: Vec<f64>,
+    /// Troubled sections (s in mm, peak error in µm).
+    pub sections: Vec<(f64, f64, f64)>,
+    /// Why the optimiser stopped ("no troubled area" when none was above the threshold).
+    pub stop: String,
+}
+
+/// One row of the window-size study (paper §3).
+#[derive(Debug, Clone, Serialize)]
+pub struct WindowStudyRow {
+    /// Moving-average window (ms of trajectory time).
+    pub window_ms: f64,
+    /// Troubled sections found.
+    pub sections: usize,
+    /// Cord error after the feedrate stage (µm).
+    pub cord_error_um: f64,
+    /// Accumulated error after the feedrate stage (mm²).
+    pub accumulated_error_mm2: f64,
+    /// Share of stations below the threshold.
+    pub share_below_threshold: f64,
+    /// Cycle time (s).
+    pub cycle_time_s: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Job file.
+    pub job: String,
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Nominal feed (mm/s).
+    pub feed_mm_s: f64,
+    /// Error threshold (µm).
+    pub threshold_um: f64,
+    /// Station spacing of the accumulated error (mm).
+    pub station_spacing_mm: f64,
+    /// Common s-range of the accumulated-error stations, [s_in, s_out] (mm): the nominal engagement of the job.
+    pub station_range_mm: Option<[f64; 2]>,
+    /// Metrics per stage, keyed by [`Stage::name`]: `compensated`, `initial`, `optimised` (in that order in
+    /// the file).
+    pub stages: BTreeMap<String, StageMetrics>,
+    /// Table 2 gains (fractions), once the stages exist.
+    pub gains: Gains,
+    /// Every co-simulation run.
+    pub runs: Vec<RunLog>,
+    /// Number of co-simulations.
+    pub co_simulations: usize,
+    /// Wall time so far (s).
+    pub wall_s: f64,
+    /// Feedrate stage details, once it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedrate: Option<FeedrateReport>,
+    /// Window-size study, when more than one window was given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub window_study: Option<Vec<WindowStudyRow>>,
+}
+
+impl Summary {
+    /// Write the summary as pretty-printed JSON to `path` (its folder created).
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        write_file(path, &text)
+    }
+}
+
+/// Terminal table of the window-size study (one row per moving-average window), empty without a study.
+pub fn window_study_table(s: &Summary) -> String {
+    let Some(rows) = &s.window_study else {
+        return String::new();
+    };
+    let mut t = format!(
+        "{:<12} {:>9} {:>12} {:>18} {:>10} {:>10}\n",
+        "window (ms)", "sections", "cord (µm)", "accumulated (mm²)", "< thr (%)", "cycle (s)"
+    );
+    for r in rows {
+        t.push_str(&format!(
+            "{:<12} {:>9} {:>12.1} {:>18.5} {:>10.1} {:>10.3}\n",
+            r.window_ms,
+            r.sections,
+            r.cord_error_um,
+            r.accumulated_error_mm2,
+            r.share_below_threshold * 100.0,
+            r.cycle_time_s
+        ));
+    }
+    t
+}
+
+/// Terminal table of the stages (paper Table 2 style).
+pub fn stages_table(s: &Summary) -> String {
+    let mut t = String::new();
+    t.push_str(&format!(
+        "{:<12} {:>12} {:>16} {:>10} {:>12} {:>10}\n",
+        "stage", "cord (µm)", "accumulated (mm²)", "RMS (µm)", "< thr (%)", "cycle (s)"
+    ));
+    for stage in Stage::ALL {
+        let name = stage.name();
+        if let Some(m) = s.stages.get(name) {
+            t.push_str(&format!(
+                "{:<12} {:>12.1} {:>16.5} {:>10.1} {:>12.1} {:>10.3}\n",
+                name,
+                m.cord_error_um,
+                m.accumulated_error_mm2,
+                m.rms_error_um,
+                m.share_below_threshold * 100.0,
+                m.cycle_time_s
+            ));
+        }
+    }
+    let g = &s.gains;
+    let pct = |v: Option<f64>| {
+        v.map(|x| format!("{:.2} %", x * 100.0))
+            .unwrap_or_else(|| "—".into())
+    };
+    t.push_str(&format!(
+        "gains (Table 2)  cord vs initial {}, vs compensated {}; accumulated vs initial {}, vs compensated {}\n",
+        pct(g.cord_vs_initial),
+        pct(g.cord_vs_compensated),
+        pct(g.acc_vs_initial),
+        pct(g.acc_vs_compensated)
+    ));
+    t.push_str(&format!(
+        "co-simulations {}, wall time {:.1} s\n",
+        s.co_simulations, s.wall_s
+    ));
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The typed report writes exactly what the `serde_json::Value` it replaced wrote: same keys, same order,
+    /// same numbers (NaN as null), in `summary.json`'s pretty form.
+    #[test]
+    fn feedrate_report_writes_as_the_value_it_replaced() {
+        let reports = [
+            FeedrateReport {
+                at_nominal_feed: Some((0.037506948532096344, 23.139813829699005)),
+                evaluations: vec![
+                    (vec![37.5, 41.25], 0.0375, 23.1),
+                    (vec![18.75, 56.25], 0.6, f64::NAN),
+                ],
+                levels_mm_s: vec![37.5, 41.25],
+                sections: vec![(4.1, 9.75, 31.8), (12.0, 18.0, 12.5)],
+                stop: "MaxEvaluations after 4 evaluations".into(),
+            },
+            FeedrateReport {
+                at_nominal_feed: None,
+                evaluations: Vec::new(),
+                levels_mm_s: Vec::new(),
+                sections: Vec::new(),
+                stop: "no troubled area: the moving-averaged error stays below the threshold"
+                    .into(),
+            },
+        ];
+        for r in &reports {
+            let typed = serde_json::to_string_pretty(r).unwrap();
+            let value = serde_json::to_string_pretty(&serde_json::to_value(r).unwrap()).unwrap();
+            assert_eq!(typed, value);
+        }
+    }
+}

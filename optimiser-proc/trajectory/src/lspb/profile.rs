@@ -1,0 +1,317 @@
+//! Base jerk-limited LSPB speed profile over [0, length]: rest → feed(s) → rest, short-path plateau lowering,
+//! programmed feed spans; evaluation of Eq. 5 at t and its inverse t(s).
+
+use serde::{Deserialize, Serialize};
+
+use super::blend::{blend, blend_distance};
+use super::integrate::{integrate, JerkSegment, ProfileState, Transition, S_TOL};
+use super::limits::ProfileLimits;
+use super::overlay::Overlay;
+use crate::error::{Result, TrajectoryError};
+
+/// A jerk-limited LSPB speed profile over [0, length] with local overlays.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpeedProfile {
+    pub(super) limits: ProfileLimits,
+    pub(super) length: f64,
+    pub(super) feed: f64,
+    pub(super) plateau: f64,
+    pub(super) base_levels: Vec<(f64, f64)>,
+    pub(super) base_transitions: Vec<Transition>,
+    pub(super) overlays: Vec<Overlay>,
+    pub(super) transitions: Vec<Transition>,
+    pub(super) segments: Vec<JerkSegment>,
+    pub(super) duration: f64,
+}
+
+impl SpeedProfile {
+    /// Rest → `feed` → rest over a path of `length` (m), `feed` in (0, v_max] (m/s). Short paths lower the
+    /// plateau (module doc); [`SpeedProfile::plateau`] tells the level reached.
+    pub fn new(length: f64, feed: f64, limits: ProfileLimits) -> Result<Self> {
+        limits.validate()?;
+        if !(length.is_finite() && length > 0.0) {
+            return Err(TrajectoryError::InvalidParameter {
+                name: "length",
+                message: format!("must be finite and > 0 m, got {length}"),
+            });
+        }
+        if !(feed.is_finite() && feed > 0.0 && feed <= limits.v_max) {
+            return Err(TrajectoryError::InvalidParameter {
+                name: "feed",
+                message: format!("must be in (0, v_max = {}] m/s, got {feed}", limits.v_max),
+            });
+        }
+        let d = blend(0.0, feed, &limits).distance;
+        let plateau = if 2.0 * d <= length {
+            feed
+        } else {
+            // 2 D(0, v) = L. Without constant-acceleration phase D = v^{3/2} / √j; with it
+            // D = v (v/a + a/j) / 2, i.e. v² + v a²/j − a L = 0.
+            let (a, j) = (limits.a_max, limits.j_max);
+            let v = (0.5 * length * j.sqrt()).powf(2.0 / 3.0);
+            if v * j <= a * a {
+                v
+            } else {
+                0.5 * (-a * a / j + (a.powi(4) / (j * j) + 4.0 * a * length).sqrt())
+            }
+            .min(feed)
+        };
+        let d = blend(0.0, plateau, &limits).distance;
+        let transitions = vec![
+            Transition {
+                s_start: 0.0,
+                s_end: d,
+                v_from: 0.0,
+                v_to: plateau,
+            },
+            Transition {
+                s_start: (length - d).max(d),
+                s_end: length,
+                v_from: plateau,
+                v_to: 0.0,
+            },
+        ];
+        let mut p = Self {
+            limits,
+            length,
+            feed,
+            plateau,
+            base_levels: vec![(length, feed)],
+            base_transitions: transitions.clone(),
+            overlays: Vec::new(),
+            transitions,
+            segments: Vec::new(),
+            duration: 0.0,
+        };
+        p.rebuild()?;
+        Ok(p)
+    }
+
+    /// Base profile with several programmed feed levels (e.g. a plunge at a lower F, one level per G-code
+    /// block run): `spans[k] = (s_end_k, feed_k)`, feed_k holding up to s_end_k, s_end increasing, the last one
+    /// equal to `length` (m). CNC-like placement of each feed change: a DECREASE is completed before the
+    /// boundary (blend on [s_end_k − D, s_end_k]), an INCREASE starts at it (blend on [s_end_k, s_end_k + D]), so
+    /// a block never runs faster than its programmed feed. Start from rest inside the first span, stop at rest
+    /// at `length`. Spans too short for their blends are an error (no plateau lowering with several levels; a
+    /// single span behaves as [`SpeedProfile::new`]).
+    pub fn from_feed_spans(
+        length: f64,
+        spans: &[(f64, f64)],
+        limits: ProfileLimits,
+    ) -> Result<Self> {
+        limits.validate()?;
+        let bad = |message: String| TrajectoryError::InvalidParameter {
+            name: "feed_spans",
+            message,
+        };
+        let mut merged: Vec<(f64, f64)> = Vec::with_capacity(spans.len());
+        let mut prev_end = 0.0;
+        for (k, &(s_end, f)) in spans.iter().enumerate() {
+            if !(s_end.is_finite() && s_end > prev_end) {
+                return Err(bad(format!(
+                    "span {k}: end {s_end} m not after {prev_end} m"
+                )));
+            }
+            if !(f.is_finite() && f > 0.0 && f <= limits.v_max) {
+                return Err(bad(format!(
+                    "span {k}: feed {f} m/s not in (0, v_max = {}]",
+                    limits.v_max
+                )));
+            }
+            prev_end = s_end;
+            match merged.last_mut() {
+                Some(last) if last.1 == f => last.0 = s_end,
+                _ => merged.push((s_end, f)),
+            }
+        }
+        let Some(&(last_end, _)) = merged.last() else {
+            return Err(bad("no span".into()));
+        };
+        if (last_end - length).abs() > 1e-9 * length.max(1.0) {
+            return Err(bad(format!(
+                "spans end at {last_end} m, the path is {length} m long"
+            )));
+        }
+        if merged.len() == 1 {
+            return Self::new(length, merged[0].1, limits);
+        }
+        if let Some(last) = merged.last_mut() {
+            last.0 = length;
+        }
+        let mut transitions = Vec::with_capacity(merged.len() + 1);
+        let f0 = merged[0].1;
+        transitions.push(Transition {
+            s_start: 0.0,
+            s_end: blend_distance(0.0, f0, &limits),
+            v_from: 0.0,
+            v_to: f0,
+        });
+        for w in merged.windows(2) {
+            let ((b, fa), (_, fb)) = (w[0], w[1]);
+            let d = blend_distance(fa, fb, &limits);
+            let (s0, s1) = if fb < fa { (b - d, b) } else { (b, b + d) };
+            transitions.push(Transition {
+                s_start: s0,
+                s_end: s1,
+                v_from: fa,
+                v_to: fb,
+            });
+        }
+        let fl = merged[merged.len() - 1].1;
+        let d = blend_distance(fl, 0.0, &limits);
+        transitions.push(Transition {
+            s_start: length - d,
+            s_end: length,
+            v_from: fl,
+            v_to: 0.0,
+        });
+        for w in transitions.windows(2) {
+            if w[1].s_start < w[0].s_end - S_TOL || w[1].s_start < -S_TOL {
+                return Err(bad(format!(
+                    "the feed change {} → {} m/s on [{:.6e}, {:.6e}] m overlaps the one {} → {} m/s on \
+                     [{:.6e}, {:.6e}] m: span too short for its blends",
+                    w[1].v_from, w[1].v_to, w[1].s_start, w[1].s_end, w[0].v_from, w[0].v_to, w[0].s_start, w[0].s_end
+                )));
+            }
+        }
+        let top = merged.iter().map(|m| m.1).fold(0.0, f64::max);
+        let mut p = Self {
+            limits,
+            length,
+            feed: top,
+            plateau: top,
+            base_levels: merged,
+            base_transitions: transitions.clone(),
+            overlays: Vec::new(),
+            transitions,
+            segments: Vec::new(),
+            duration: 0.0,
+        };
+        p.rebuild()?;
+        Ok(p)
+    }
+
+    /// Integrates Eq. 5 from the current transitions into the segments and the duration.
+    fn rebuild(&mut self) -> Result<()> {
+        let mut segments = Vec::with_capacity(4 * self.transitions.len());
+        self.duration = integrate(&self.transitions, &self.limits, self.length, &mut segments)?;
+        self.segments = segments;
+        Ok(())
+    }
+
+    /// Limits of the profile.
+    pub fn limits(&self) -> &ProfileLimits {
+        &self.limits
+    }
+
+    /// Path length covered (m).
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Requested base feed (m/s); the highest level for [`SpeedProfile::from_feed_spans`].
+    pub fn feed(&self) -> f64 {
+        self.feed
+    }
+
+    /// Base feed levels `(s_end, feed)` (m, m/s) after merging equal neighbours.
+    pub fn base_levels(&self) -> &[(f64, f64)] {
+        &self.base_levels
+    }
+
+    /// Base plateau actually reached (m/s): the feed, or lower on a short path.
+    pub fn plateau(&self) -> f64 {
+        self.plateau
+    }
+
+    /// Overlays in insertion order.
+    pub fn overlays(&self) -> &[Overlay] {
+        &self.overlays
+    }
+
+    /// Transitions (blends) sorted by s.
+    pub fn transitions(&self) -> &[Transition] {
+        &self.transitions
+    }
+
+    /// Constant-jerk pieces of Eq. 5, in time order.
+    pub fn segments(&self) -> &[JerkSegment] {
+        &self.segments
+    }
+
+    /// Total duration (s).
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// State at time t (s): Eq. 5 on the piece containing t; at rest at s = 0 before 0 and at s = length
+    /// after the end.
+    pub fn eval(&self, t: f64) -> ProfileState {
+        if t <= 0.0 || self.segments.is_empty() {
+            return ProfileState::default();
+        }
+        if t >= self.duration {
+            return ProfileState {
+                s: self.length,
+                ..ProfileState::default()
+            };
+        }
+        let k = self
+            .segments
+            .partition_point(|g| g.t0 <= t)
+            .saturating_sub(1);
+        let seg = &self.segments[k];
+        seg.state(t - seg.t0)
+    }
+
+    /// Time (s) at which the profile reaches abscissa s (clamped to [0, length]): inverse of `eval(t).s`.
+    pub fn time_at(&self, s: f64) -> f64 {
+        if s <= 0.0 || self.segments.is_empty() {
+            return 0.0;
+        }
+        if s >= self.length {
+            return self.duration;
+        }
+        let k = self
+            .segments
+            .partition_point(|g| g.s0 <= s)
+            .saturating_sub(1);
+        let seg = &self.segments[k];
+        let (mut lo, mut hi) = (0.0, seg.duration);
+        let mut tau = if seg.v0 > 0.0 {
+            ((s - seg.s0) / seg.v0).min(hi)
+        } else {
+            0.5 * hi
+        };
+        for _ in 0..100 {
+            let st = seg.state(tau);
+            let f = st.s - s;
+            if f.abs() <= 1e-15 * self.length.max(1.0) {
+                break;
+            }
+            if f > 0.0 {
+                hi = tau;
+            } else {
+                lo = tau;
+            }
+            let mut next = if st.s_dot > 0.0 {
+                tau - f / st.s_dot
+            } else {
+                f64::NAN
+            };
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            if next == tau {
+                break;
+            }
+            tau = next;
+        }
+        seg.t0 + tau
+    }
+
+    /// Path speed ṡ (m/s) when the profile passes abscissa s.
+    pub fn speed_at(&self, s: f64) -> f64 {
+        self.eval(self.time_at(s)).s_dot
+    }
+}
