@@ -35,11 +35,7 @@ pub fn check_job(job: &Job, src: &JobSource) -> Result<JobCheck, JobError> {
 fn check_stock(job: &Job, src: &JobSource, traj: &Trajectory) -> Result<JobCheck, JobError> {
     let mm = |v: f64| v * 1e3;
     let Some(found) = find(job, traj) else {
-        let key = if job.path.program.is_some() {
-            "path.program"
-        } else {
-            "path.start_mm"
-        };
+        let key = job.path_key(true);
         let (lo, hi) = traj.path.bounding_box();
         return Err(JobError::invalid(
             src,

@@ -460,12 +460,6 @@ impl<T: Transport> Endpoint<T> {
         )
     }
 
-    /// Non-blocking: a control message already received, if any (robot and cutter side, during a run).
-    pub fn poll_control(&mut self) -> Result<Option<Control>, CosimError> {
-        self.pump()?;
-        Ok(self.control.pop_front())
-    }
-
     /// Receive a status of `kind` from `peer` (optimiser side); statuses of another kind are discarded
     /// (duplicate handshake answers).
     pub fn recv_status(

@@ -33,16 +33,9 @@ pub fn check_reach(job: &Job, src: &JobSource) -> Result<u64, JobError> {
         match kin.ik_nearest(&sp.pose, &q) {
             Ok(sol) => q = sol,
             Err(e) => {
-                let key = if job.program.is_some() {
-                    "path.program"
-                } else if i == 0 {
-                    "path.start_mm"
-                } else {
-                    "path.end_mm"
-                };
                 return Err(JobError::invalid(
                     src,
-                    key,
+                    job.path_key(i == 0),
                     format!("(path point at s = {:.1} mm, step {i})", sp.s * 1e3),
                     format!("a pose the robot reaches from robot.reference_configuration_deg; {e}"),
                 ));

@@ -166,55 +166,100 @@ pub fn launch(job: &Path, out: &Path, extra: &[&str], limit: Duration) -> Result
     Ok(wait_limit(spawn(&mut cmd)?, limit)?.0)
 }
 
-/// Run a job's initial stage with the three components as threads of this process over the in-process
-/// transport, writing the same results as `optimiser-proc run --until initial`. Returns the summary.
+/// The three components of a job as threads of this process over the in-process transport, each built from
+/// the job as its binary builds it (the robot's and the cutter's own checks included, reported in the
+/// handshake), the optimiser connected.
+pub struct InprocSet {
+    /// The job.
+    pub job: Job,
+    /// The job's nominal trajectory.
+    pub trajectory: trajectory::Trajectory,
+    /// The optimiser's side of the set.
+    pub cosim: optimiser_proc::Cosim<inproc::InprocTransport>,
+    job_file: String,
+    robot: std::thread::JoinHandle<Result<()>>,
+    cutter: std::thread::JoinHandle<Result<()>>,
+}
+
+impl InprocSet {
+    /// Start the set for the job file with the named robot model and cutting engine.
+    pub fn start(job_path: &Path, robot_model: &str, cutter_engine: &str) -> Result<Self> {
+        let (job, src) = Job::load(job_path)?;
+        let (trajectory, _) = optimiser_proc::workflow::prepare_trajectory(&job, &src)?;
+        let robot = robot_proc::setup::model_from_job(&job, robot_model_named(robot_model)?)?;
+        let checked = robot_proc::checks::check_reach(&job, &src)?;
+        let check = cutter_proc::checks::check_job(&job, &src)?;
+        let engine =
+            cutter_proc::setup::engine_from_job(&job, cutter_engine_named(cutter_engine)?)?;
+        let [o, r, c] = inproc::inproc_set();
+        let wait = WaitConfig::default();
+        let robot = std::thread::spawn(move || {
+            let mut ep = Endpoint::new(r, wait);
+            serve(
+                &mut ep,
+                &mut robot_proc::node::RobotLoop::with_check(robot, checked),
+            )
+            .map_err(|e| anyhow!("robot: {e}"))
+        });
+        let cutter = std::thread::spawn(move || {
+            let mut ep = Endpoint::new(c, wait);
+            serve(
+                &mut ep,
+                &mut cutter_proc::node::CutterLoop { engine, check },
+            )
+            .map_err(|e| anyhow!("cutter: {e}"))
+        });
+        let cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, optimiser_wait(wait)))?;
+        Ok(Self {
+            job,
+            trajectory,
+            cosim,
+            job_file: job_path.display().to_string(),
+            robot,
+            cutter,
+        })
+    }
+
+    /// A workflow over this set writing into `out`.
+    pub fn workflow(
+        &mut self,
+        out: &Path,
+        params: optimiser_proc::workflow::WorkflowParams,
+    ) -> optimiser_proc::workflow::Workflow<'_, inproc::InprocTransport> {
+        let file = self.job_file.clone();
+        optimiser_proc::workflow::Workflow::new(&mut self.cosim, &file, &self.job, out, params)
+    }
+
+    /// Shut the set down and join its threads.
+    pub fn finish(self) -> Result<()> {
+        self.cosim.shutdown()?;
+        self.robot
+            .join()
+            .map_err(|_| anyhow!("robot thread panicked"))??;
+        self.cutter
+            .join()
+            .map_err(|_| anyhow!("cutter thread panicked"))??;
+        Ok(())
+    }
+}
+
+/// Run a job's initial stage in-process ([`InprocSet`]), writing the same results as
+/// `optimiser-proc run --until initial`. Returns the summary.
 pub fn run_inproc(
     job_path: &Path,
     out: &Path,
     robot_model: &str,
     cutter_engine: &str,
 ) -> Result<optimiser_proc::workflow::summary::Summary> {
-    use optimiser_proc::workflow::{prepare_trajectory, Workflow, WorkflowParams};
-    let (job, src) = Job::load(job_path)?;
-    let (traj, _) = prepare_trajectory(&job, &src)?;
-    let robot = robot_proc::setup::model_from_job(&job, robot_model_named(robot_model)?)?;
-    let checked = robot_proc::checks::check_reach(&job, &src)?;
-    let check = cutter_proc::checks::check_job(&job, &src)?;
-    let engine = cutter_proc::setup::engine_from_job(&job, cutter_engine_named(cutter_engine)?)?;
-    let [o, r, c] = inproc::inproc_set();
-    let wait = WaitConfig::default();
-    let rt = std::thread::spawn(move || {
-        let mut ep = Endpoint::new(r, wait);
-        serve(
-            &mut ep,
-            &mut robot_proc::node::RobotLoop::with_check(robot, checked),
-        )
-        .map_err(|e| anyhow!("robot: {e}"))
-    });
-    let ct = std::thread::spawn(move || {
-        let mut ep = Endpoint::new(c, wait);
-        serve(
-            &mut ep,
-            &mut cutter_proc::node::CutterLoop { engine, check },
-        )
-        .map_err(|e| anyhow!("cutter: {e}"))
-    });
-    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, optimiser_wait(wait)))?;
+    let mut set = InprocSet::start(job_path, robot_model, cutter_engine)?;
+    let params = optimiser_proc::workflow::WorkflowParams::from_job(&set.job);
     let summary = {
-        let params = WorkflowParams::from_job(&job);
-        let mut wf = Workflow::new(
-            &mut cosim,
-            &job_path.display().to_string(),
-            &job,
-            out,
-            params,
-        );
+        let traj = set.trajectory.clone();
+        let mut wf = set.workflow(out, params);
         wf.initial(&traj)?;
         wf.summary.clone()
     };
-    cosim.shutdown()?;
-    rt.join().map_err(|_| anyhow!("robot thread panicked"))??;
-    ct.join().map_err(|_| anyhow!("cutter thread panicked"))??;
+    set.finish()?;
     Ok(summary)
 }
 
@@ -286,42 +331,12 @@ pub fn run_inproc_all(
     max_iterations: usize,
     feedrate: Option<optimiser_proc::workflow::optimised::FeedrateParams>,
 ) -> Result<optimiser_proc::workflow::summary::Summary> {
-    use optimiser_proc::workflow::{prepare_trajectory, Workflow, WorkflowParams};
-    let (job, src) = Job::load(job_path)?;
-    let (traj, _) = prepare_trajectory(&job, &src)?;
-    let robot = robot_proc::setup::model_from_job(&job, robot_model_named(robot_model)?)?;
-    let checked = robot_proc::checks::check_reach(&job, &src)?;
-    let check = cutter_proc::checks::check_job(&job, &src)?;
-    let engine = cutter_proc::setup::engine_from_job(&job, cutter_engine_named(cutter_engine)?)?;
-    let [o, r, c] = inproc::inproc_set();
-    let wait = WaitConfig::default();
-    let rt = std::thread::spawn(move || {
-        let mut ep = Endpoint::new(r, wait);
-        serve(
-            &mut ep,
-            &mut robot_proc::node::RobotLoop::with_check(robot, checked),
-        )
-        .map_err(|e| anyhow!("robot: {e}"))
-    });
-    let ct = std::thread::spawn(move || {
-        let mut ep = Endpoint::new(c, wait);
-        serve(
-            &mut ep,
-            &mut cutter_proc::node::CutterLoop { engine, check },
-        )
-        .map_err(|e| anyhow!("cutter: {e}"))
-    });
-    let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, optimiser_wait(wait)))?;
-    let mut params = WorkflowParams::from_job(&job);
+    let mut set = InprocSet::start(job_path, robot_model, cutter_engine)?;
+    let mut params = optimiser_proc::workflow::WorkflowParams::from_job(&set.job);
     params.compensation.max_iterations = max_iterations;
     let summary = {
-        let mut wf = Workflow::new(
-            &mut cosim,
-            &job_path.display().to_string(),
-            &job,
-            out,
-            params,
-        );
+        let traj = set.trajectory.clone();
+        let mut wf = set.workflow(out, params);
         let initial = wf.initial(&traj)?;
         let comp = wf.compensated(&initial)?;
         match feedrate {
@@ -333,8 +348,6 @@ pub fn run_inproc_all(
         }
         wf.summary.clone()
     };
-    cosim.shutdown()?;
-    rt.join().map_err(|_| anyhow!("robot thread panicked"))??;
-    ct.join().map_err(|_| anyhow!("cutter thread panicked"))??;
+    set.finish()?;
     Ok(summary)
 }

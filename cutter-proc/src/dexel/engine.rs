@@ -120,7 +120,6 @@ pub struct DexelEngine {
     pub(super) angles: Vec<f64>,
     pub(super) deep_hits: u64,
     pub(super) unsliced: f64,
-    last_removed: [f64; 3],
 }
 
 /// Which world axis the tool axis is aligned with.
@@ -162,7 +161,6 @@ impl DexelEngine {
             angles: vec![0.0; n],
             deep_hits: 0,
             unsliced: 0.0,
-            last_removed: [0.0; 3],
         })
     }
 
@@ -193,10 +191,6 @@ impl DexelEngine {
     /// Volume removed above the sliced band since reset (m³): material that produced no force.
     pub fn unsliced_removed_volume(&self) -> f64 {
         self.unsliced
-    }
-    /// Volume removed at the last step as seen by the x, y and z grids (m³).
-    pub fn last_removed_by_grid(&self) -> [f64; 3] {
-        self.last_removed
     }
 
     /// Whether the box bounding the tool body at both poses (hence the straight motion between them) meets the
@@ -243,7 +237,6 @@ impl CutterEngine for DexelEngine {
         self.chips.fill(0.0);
         self.deep_hits = 0;
         self.unsliced = 0.0;
-        self.last_removed = [0.0; 3];
     }
 
     fn step(&mut self, state: &ToolState) -> Result<CutResult, CutterError> {
@@ -343,7 +336,6 @@ impl CutterEngine for DexelEngine {
             let th1 = spindle_prev + tb * (spindle - spindle_prev);
             self.sweep(&f, g_axis, th0, th1, band, &mut removed);
         }
-        self.last_removed = removed;
         self.prev = Some((state.time, state.pose));
         Ok(CutResult {
             force,

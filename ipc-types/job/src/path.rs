@@ -59,6 +59,16 @@ pub(crate) fn load_program(
 }
 
 impl Job {
+    /// The job key that locates a point of the path in an error: `path.program` for a program job, else
+    /// `path.start_mm` for the first point (`first`) and `path.end_mm` for any other.
+    pub fn path_key(&self, first: bool) -> &'static str {
+        match (self.program.is_some(), first) {
+            (true, _) => "path.program",
+            (false, true) => "path.start_mm",
+            (false, false) => "path.end_mm",
+        }
+    }
+
     /// Path start and end (m, world): the straight pass's ends, or the start of the program's first feed move
     /// and the end of its last one (leading and trailing rapids are not machined).
     pub fn path_endpoints(&self) -> ([f64; 3], [f64; 3]) {

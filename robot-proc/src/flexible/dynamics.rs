@@ -8,7 +8,7 @@
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::data::FlexibleData;
-use super::model::{ChainVector, Coordinate, FlexibleModel, FreeVector, JointKind, N_ACT};
+use super::model::{ChainVector, FlexibleModel, FreeVector, JointKind, N_ACT};
 use super::spatial::Placement;
 use crate::sim::Wrench;
 
@@ -32,12 +32,6 @@ pub fn scatter(
 #[inline]
 pub fn gather_free(model: &FlexibleModel, v: &ChainVector) -> FreeVector {
     FreeVector::from_fn(|k, _| v[model.free_index[k]])
-}
-
-/// Gather the actuated part of a chain-ordered vector.
-#[inline]
-pub fn gather_act(model: &FlexibleModel, v: &ChainVector) -> Vector6<f64> {
-    Vector6::from_fn(|k, _| v[model.act_index[k]])
 }
 
 /// Set positions, velocities and accelerations (actuated prescribed, free) into `data.q/qd/qdd`.
@@ -326,9 +320,4 @@ pub fn rotation_error(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Vector3<f64> {
         return Vector3::zeros();
     }
     v * (s.atan2(c) / s)
-}
-
-/// Whether the chain joint drives an actuated coordinate.
-pub fn is_actuated(model: &FlexibleModel, j: usize) -> bool {
-    matches!(model.chain[j].coord, Coordinate::Actuated(_))
 }

@@ -633,13 +633,6 @@ impl FlexibleModel {
         m
     }
 
-    /// Copy with another gravity vector (m/s², world).
-    pub fn with_gravity(&self, gravity: Vector3<f64>) -> Self {
-        let mut m = self.clone();
-        m.gravity = gravity;
-        m
-    }
-
     /// Potential energy of the springs ½ xᵀ K x (J).
     pub fn spring_energy(&self, x: &FreeVector) -> f64 {
         0.5 * x.dot(&(self.stiffness * x))

@@ -430,18 +430,6 @@ impl Kinematics {
         &self.params.max_speed
     }
 
-    /// Same arm with another placement and tool (validated).
-    pub fn with_placement(
-        &self,
-        world_from_base: Isometry3<f64>,
-        flange_from_tcp: Isometry3<f64>,
-    ) -> Result<Self, RobotError> {
-        let mut p = self.params.clone();
-        p.world_from_base = world_from_base;
-        p.flange_from_tcp = flange_from_tcp;
-        Self::new(p)
-    }
-
     /// `frame(i-1)_from_frame(i)` for joint index `i` in 0..6 (joint i+1) at joint value `q` (rad).
     #[inline]
     pub fn link_transform(&self, i: usize, q: f64) -> Isometry3<f64> {

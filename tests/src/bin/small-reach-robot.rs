@@ -31,16 +31,9 @@ fn check_reach(job: &Job, src: &JobSource, reach: f64) -> Result<u64, JobError> 
     for (i, p) in points.iter().enumerate() {
         let d = (nalgebra::Vector3::from(*p) - base).norm();
         if d > reach {
-            let key = if job.program.is_some() {
-                "path.program"
-            } else if i == 0 {
-                "path.start_mm"
-            } else {
-                "path.end_mm"
-            };
             return Err(JobError::invalid(
                 src,
-                key,
+                job.path_key(i == 0),
                 format!(
                     "(path point {:.1}, {:.1}, {:.1} mm, {:.1} mm from the base)",
                     p[0] * 1e3,
