@@ -7,7 +7,7 @@ use ipc_types::{
     Control, CosimError, Endpoint, Header, Message, MillingForce, ReadyReport, Role, StepLoop,
     TcpState, Transport,
 };
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 use crate::checks::JobCheck;
 use crate::engine::{CutResult, CutterEngine, EngineDiagnostics, ToolState};
@@ -26,14 +26,9 @@ pub enum NodeError {
 
 /// Decode a TCP state.
 pub fn tool_state(m: &TcpState) -> ToolState {
-    let o = m.orientation;
-    let q = UnitQuaternion::from_quaternion(Quaternion::new(o[3], o[0], o[1], o[2]));
     ToolState {
         time: m.header.time,
-        pose: Isometry3::from_parts(
-            Translation3::new(m.position[0], m.position[1], m.position[2]),
-            q,
-        ),
+        pose: job::pose_from_wire(&m.position, &m.orientation),
         linear_velocity: Vector3::from(m.linear_velocity),
         angular_velocity: Vector3::from(m.angular_velocity),
     }

@@ -35,11 +35,11 @@ impl Plan {
 
 /// Encode one trajectory sample as a setpoint of step `n`.
 fn setpoint(n: u64, s: &SetpointSample) -> Setpoint {
-    let q = s.pose.rotation.coords;
+    let (position, orientation) = job::pose_to_wire(&s.pose);
     Setpoint {
         header: Header::new(Role::Optimiser, 0, n, s.t),
-        position: s.pose.translation.vector.into(),
-        orientation: [q[0], q[1], q[2], q[3]],
+        position,
+        orientation,
         linear_velocity: s.linear_velocity.into(),
         angular_velocity: s.angular_velocity.into(),
         linear_acceleration: s.linear_acceleration.into(),

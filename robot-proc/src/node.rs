@@ -7,7 +7,7 @@ use ipc_types::{
     Control, CosimError, Endpoint, Message, MillingForce, ReadyReport, Role, Setpoint, StepLoop,
     TcpState, Transport,
 };
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 use crate::error::RobotError;
 use crate::sim::{RobotSimulator, TcpCommand, TcpSample, Wrench};
@@ -23,24 +23,10 @@ pub enum NodeError {
     Cosim(#[from] CosimError),
 }
 
-/// Convert a message position/orientation pair to an isometry (the quaternion is re-normalised).
-fn isometry(position: &[f64; 3], orientation: &[f64; 4]) -> Isometry3<f64> {
-    let q = Quaternion::new(
-        orientation[3],
-        orientation[0],
-        orientation[1],
-        orientation[2],
-    );
-    Isometry3::from_parts(
-        Translation3::new(position[0], position[1], position[2]),
-        UnitQuaternion::from_quaternion(q),
-    )
-}
-
 /// Decode a setpoint.
 pub fn command(sp: &Setpoint) -> TcpCommand {
     TcpCommand {
-        pose: isometry(&sp.position, &sp.orientation),
+        pose: job::pose_from_wire(&sp.position, &sp.orientation),
         linear_velocity: Vector3::from(sp.linear_velocity),
         angular_velocity: Vector3::from(sp.angular_velocity),
         linear_acceleration: Vector3::from(sp.linear_acceleration),
@@ -58,11 +44,11 @@ pub fn wrench(f: &MillingForce) -> Wrench {
 
 /// Encode a TCP sample (header filled by the caller).
 pub fn tcp_state(header: ipc_types::Header, s: &TcpSample) -> TcpState {
-    let q = s.pose.rotation.coords;
+    let (position, orientation) = job::pose_to_wire(&s.pose);
     TcpState {
         header,
-        position: s.pose.translation.vector.into(),
-        orientation: [q[0], q[1], q[2], q[3]],
+        position,
+        orientation,
         linear_velocity: s.linear_velocity.into(),
         angular_velocity: s.angular_velocity.into(),
     }

@@ -1,8 +1,12 @@
 //! Frames of a job, one convention for all: positions in the world frame (m); orientations given as
 //! roll-pitch-yaw in degrees mean R = Rz(yaw)·Ry(pitch)·Rx(roll) (nalgebra's `UnitQuaternion::from_euler_angles`),
 //! for the robot's floor mount (`robot.base_rpy_deg`) and the program frame (`path.program_rpy_deg`) alike.
+//! Poses cross the process boundary as a position and a unit quaternion `[x, y, z, w]` (nalgebra's coordinate
+//! order): [`pose_from_wire`] and [`pose_to_wire`] are the one conversion every process uses.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Matrix3, Point3, Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
 
 use crate::Job;
 
@@ -23,6 +27,22 @@ fn placement(position_mm: [f64; 3], rpy_deg: [f64; 3]) -> Isometry3<f64> {
         Translation3::new(p[0], p[1], p[2]),
         UnitQuaternion::from_euler_angles(r, pitch, y),
     )
+}
+
+/// A pose as the messages carry it (position in m, unit quaternion `[x, y, z, w]`, see `ipc_types::messages`)
+/// as an isometry; the quaternion is re-normalised.
+pub fn pose_from_wire(position: &[f64; 3], orientation: &[f64; 4]) -> Isometry3<f64> {
+    let o = orientation;
+    Isometry3::from_parts(
+        Translation3::new(position[0], position[1], position[2]),
+        UnitQuaternion::from_quaternion(Quaternion::new(o[3], o[0], o[1], o[2])),
+    )
+}
+
+/// An isometry as the messages carry it: position (m) and unit quaternion `[x, y, z, w]`.
+pub fn pose_to_wire(pose: &Isometry3<f64>) -> ([f64; 3], [f64; 4]) {
+    let q = pose.rotation.coords;
+    (pose.translation.vector.into(), [q[0], q[1], q[2], q[3]])
 }
 
 /// Tool orientation with +z along `axis` and +x along the feed direction projected normal to it.

@@ -27,7 +27,7 @@ mod validate;
 
 use std::path::Path;
 
-pub use frames::{mm3, tool_orientation};
+pub use frames::{mm3, pose_from_wire, pose_to_wire, tool_orientation};
 pub use kinds::{Engine, RobotModel, Stage};
 pub use schema::{
     CompensationSection, CuttingSection, PathSection, RobotSection, SimulationSection,
