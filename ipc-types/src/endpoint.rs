@@ -257,7 +257,11 @@ impl<T: Transport> Endpoint<T> {
     /// Tell every peer that this process gives up with `exit_code` (best effort).
     pub fn send_abort(&mut self, exit_code: i32, reason: &str) {
         let h = self.header(0, 0.0);
-        let _ = self.send(&Message::Abort(Abort::new(h, exit_code as u32, reason)));
+        let _ = self.send(&Message::Abort(Box::new(Abort::new(
+            h,
+            exit_code as u32,
+            reason,
+        ))));
     }
 
     /// Liveness of a peer.

@@ -85,7 +85,7 @@ impl Transport for InprocTransport {
                 continue;
             }
             // A receiver that is gone is detected through liveness by the waiting side, as with iceoryx2.
-            let _ = self.hub.inboxes[r.index()].send(*msg);
+            let _ = self.hub.inboxes[r.index()].send(msg.clone());
         }
         Ok(())
     }

@@ -379,13 +379,13 @@ impl Transport for IoxTransport {
 
     fn send(&mut self, msg: &Message) -> Result<(), TransportError> {
         let (p, r) = (&self.inner().ports, self.role);
-        match *msg {
-            Message::Setpoint(m) => publish(&p.pub_setpoint, r, Channel::Setpoint, m),
-            Message::Tcp(m) => publish(&p.pub_tcp, r, Channel::Tcp, m),
-            Message::Force(m) => publish(&p.pub_force, r, Channel::Force, m),
-            Message::Control(m) => publish(&p.pub_control, r, Channel::Control, m),
-            Message::Status(m) => publish(&p.pub_status, r, Channel::Status, m),
-            Message::Abort(m) => send_on(&p.pub_abort, Channel::Abort, m),
+        match msg {
+            Message::Setpoint(m) => publish(&p.pub_setpoint, r, Channel::Setpoint, *m),
+            Message::Tcp(m) => publish(&p.pub_tcp, r, Channel::Tcp, *m),
+            Message::Force(m) => publish(&p.pub_force, r, Channel::Force, *m),
+            Message::Control(m) => publish(&p.pub_control, r, Channel::Control, *m),
+            Message::Status(m) => publish(&p.pub_status, r, Channel::Status, *m),
+            Message::Abort(m) => send_on(&p.pub_abort, Channel::Abort, **m),
         }
     }
 
@@ -413,7 +413,7 @@ impl Transport for IoxTransport {
         })? {
             // Our own abort notices come back on this all-to-all channel: skip them.
             if m.header.sender != self.role as u32 {
-                return Ok(Some(Message::Abort(*m)));
+                return Ok(Some(Message::Abort(Box::new(*m))));
             }
         }
         if let Some(m) = recv(&p.sub_control, Channel::Control)? {

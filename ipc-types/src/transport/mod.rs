@@ -18,17 +18,16 @@ use crate::names::{Channel, Role};
 
 /// Any message of the contract.
 ///
-/// Plain `Copy` data, moved by value: the abort notice (its 1000-byte located reason) makes the enum large, but
-/// aborts are rare and boxing would allocate for every per-step message instead.
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The per-step messages are moved by value; the rare abort notice (its 1000-byte located reason) is boxed so
+/// that it does not make every message that large.
+#[derive(Debug, Clone, PartialEq)]
 pub enum Message {
     Setpoint(Setpoint),
     Tcp(TcpState),
     Force(MillingForce),
     Control(Control),
     Status(Status),
-    Abort(Abort),
+    Abort(Box<Abort>),
 }
 
 impl Message {
