@@ -13,9 +13,37 @@ use crate::schema::PathSection;
 use crate::source::{JobError, JobSource};
 use crate::Job;
 
+/// The G-code errors of a program as job errors: one is [`JobError::Parse`] naming the program file and its
+/// line, several are [`JobError::Program`] (every one on its own `file:line: message` line); any other error is
+/// given back.
+fn program_error(e: TrajectoryError) -> Result<JobError, TrajectoryError> {
+    match e {
+        TrajectoryError::Parse {
+            file,
+            line,
+            message,
+        } => Ok(JobError::Parse {
+            file,
+            line,
+            message,
+        }),
+        TrajectoryError::ParseMany {
+            file,
+            errors,
+            omitted,
+        } => Ok(JobError::Program {
+            file,
+            errors,
+            omitted,
+        }),
+        other => Err(other),
+    }
+}
+
 /// Read and parse `path.program` relative to the folder of `src.file`. G-code errors are [`JobError::Parse`]
-/// naming the program file and its line; an unreadable file or a program without a feed move is
-/// [`JobError::Invalid`] at `path.program`. `None` for a straight path.
+/// (one) or [`JobError::Program`] (several, all reported), naming the program file and the lines; an
+/// unreadable file or a program without a feed move is [`JobError::Invalid`] at `path.program`. `None` for a
+/// straight path.
 pub(crate) fn load_program(
     path: &PathSection,
     src: &JobSource,
@@ -25,25 +53,17 @@ pub(crate) fn load_program(
     };
     let dir = Path::new(&src.file).parent().unwrap_or(Path::new(""));
     let file = dir.join(name);
-    let program = trajectory::parse_file(&file, &trajectory::ParseOptions::default()).map_err(
-        |e| match e {
-            TrajectoryError::Parse {
-                file,
-                line,
-                message,
-            } => JobError::Parse {
-                file,
-                line,
-                message,
-            },
-            other => JobError::invalid(
-                src,
-                "path.program",
-                format!("{name:?}"),
-                format!("a readable G-code file ({other})"),
-            ),
-        },
-    )?;
+    let program =
+        trajectory::parse_file(&file, &trajectory::ParseOptions::default()).map_err(|e| {
+            program_error(e).unwrap_or_else(|other| {
+                JobError::invalid(
+                    src,
+                    "path.program",
+                    format!("{name:?}"),
+                    format!("a readable G-code file ({other})"),
+                )
+            })
+        })?;
     if !program.blocks.iter().any(trajectory::MotionBlock::is_feed) {
         return Err(JobError::invalid(
             src,
@@ -173,21 +193,9 @@ impl Job {
     /// refuses (rapid between feed moves, reversal, feeds beyond the limits) is an error at `path.program`
     /// quoting the program's own file:line; a straight-path error is at `path`.
     pub fn trajectory(&self, src: &JobSource) -> Result<Trajectory, JobError> {
-        self.try_trajectory()
-            .map_err(|e| match (e, &self.path.program) {
-                (
-                    TrajectoryError::Parse {
-                        file,
-                        line,
-                        message,
-                    },
-                    _,
-                ) => JobError::Parse {
-                    file,
-                    line,
-                    message,
-                },
-                (e, Some(name)) => {
+        self.try_trajectory().map_err(|e| {
+            program_error(e).unwrap_or_else(|e| match &self.path.program {
+                Some(name) => {
                     let file = self
                         .program
                         .as_ref()
@@ -199,8 +207,9 @@ impl Job {
                         format!("one machining pass of {file} the trajectory accepts; {e}"),
                     )
                 }
-                (e, None) => JobError::invalid(src, "path", "(trajectory)", e.to_string()),
+                None => JobError::invalid(src, "path", "(trajectory)", e.to_string()),
             })
+        })
     }
 
     /// Warn (through `tracing`) about the program's own warnings and where its F or S differ from the job's

@@ -19,6 +19,17 @@ pub enum JobError {
         line: usize,
         message: String,
     },
+    /// Several errors in the G-code program: one `file:line: message` line each (at most
+    /// [`trajectory::gcode::MAX_ERRORS`], then how many more). A single G-code error is [`JobError::Parse`].
+    #[error("{}", trajectory::error::located_lines(file, errors, *omitted))]
+    Program {
+        /// The program file.
+        file: String,
+        /// The errors in source order.
+        errors: Vec<trajectory::GcodeError>,
+        /// Errors found beyond the reported ones.
+        omitted: usize,
+    },
     /// A value outside its allowed range.
     #[error("{file}:{line}: {key} = {value} is invalid: allowed {allowed}")]
     Invalid {

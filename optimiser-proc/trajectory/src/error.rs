@@ -25,6 +25,18 @@ pub enum TrajectoryError {
         /// What is wrong, quoting the offending word.
         message: String,
     },
+    /// Several G-code blocks are malformed, unsupported or inconsistent: every error of the program (at most
+    /// [`crate::gcode::MAX_ERRORS`]), one `file:line: message` line each. A program with a single error is
+    /// [`TrajectoryError::Parse`].
+    #[error("{}", located_lines(file, errors, *omitted))]
+    ParseMany {
+        /// File name (or the label given to `parse_str`).
+        file: String,
+        /// The errors in source order.
+        errors: Vec<GcodeError>,
+        /// Errors found beyond the reported ones.
+        omitted: usize,
+    },
     /// A parameter is out of its admissible range.
     #[error("invalid parameter `{name}`: {message}")]
     InvalidParameter {
@@ -89,6 +101,31 @@ pub enum TrajectoryError {
         /// Which transition, where, and the speeds that disagree.
         message: String,
     },
+}
+
+/// One located error of a G-code program (see [`TrajectoryError::ParseMany`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GcodeError {
+    /// 1-based source line number.
+    pub line: usize,
+    /// What is wrong, quoting the offending word.
+    pub message: String,
+}
+
+/// The text of several located errors: a count, then one `file:line: message` line per error, then how many
+/// were left out.
+pub fn located_lines(file: &str, errors: &[GcodeError], omitted: usize) -> String {
+    let mut out = format!("{} errors in {file}:", errors.len() + omitted);
+    for e in errors {
+        out.push_str(&format!("\n{file}:{}: {}", e.line, e.message));
+    }
+    if omitted > 0 {
+        out.push_str(&format!(
+            "\n{file}: … and {omitted} more (the first {} are shown)",
+            errors.len()
+        ));
+    }
+    out
 }
 
 /// Result alias of the crate.

@@ -3,7 +3,8 @@
 //! curvilinear abscissa s) with a SPEED PROFILE s(t) (jerk-limited LSPB, Eq. 5), decoupled so that the speed can
 //! be edited locally (overlays) and the path can be edited (node compensation) independently.
 //!
-//! - [`gcode`]: CAM input, ISO 6983 subset → [`Program`] of motion blocks (SI units, program frame).
+//! - [`gcode`]: CAM input, the ISO 6983 dialect of 3-axis milling posts → [`Program`] of motion blocks (SI
+//!   units, program frame, with the spindle sense, tool and length offset they run under).
 //! - [`path`]: [`Path`], cubic Hermite sections between nodes H_i, orientation on SO(3), arc-length tables,
 //!   node editing for compensation against a kept nominal (s is always the NOMINAL abscissa).
 //! - [`lspb`]: [`SpeedProfile`], jerk-limited LSPB in s with local overlays.
@@ -55,8 +56,10 @@ pub mod lspb;
 pub mod path;
 pub mod setpoints;
 
-pub use error::{Result, TrajectoryError};
-pub use gcode::{parse_file, parse_str, MotionBlock, MotionKind, ParseOptions, Program, Warning};
+pub use error::{GcodeError, Result, TrajectoryError};
+pub use gcode::{
+    parse_file, parse_str, MotionBlock, MotionKind, ParseOptions, Program, Spindle, Warning,
+};
 pub use lspb::{
     blend_distance, blend_duration, BlendPlacement, JerkSegment, Overlay, ProfileLimits,
     ProfileState, SpeedProfile, Transition,

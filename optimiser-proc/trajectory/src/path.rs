@@ -38,7 +38,7 @@ use nalgebra::{Isometry3, Matrix4, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TrajectoryError};
-use crate::gcode::{MotionBlock, MotionKind, Program};
+use crate::gcode::{MotionBlock, MotionKind, Program, Spindle};
 use crate::hermite::{Hermite, SUB};
 
 /// Parameters of the path construction.
@@ -195,6 +195,9 @@ impl Path {
                 end: w[1],
                 feed: None,
                 spindle_speed: None,
+                spindle: Spindle::Off,
+                tool: None,
+                length_offset: None,
             });
         }
         Self::from_blocks(&blocks, params)
