@@ -25,7 +25,7 @@ for i in $(seq "$n"); do
         scripts/cosim.sh --no-build --out "$out/r" \
             --robot "target/release/robot-proc run $robot_model --spin-us $s" \
             --cutter "target/release/cutter-proc run $cutter_engine --spin-us $s" -- --quiet --until initial > /dev/null
-        python3 -c "import json; r=json.load(open('$out/r/summary.json'))['runs'][0]; n=sum(1 for _ in open('$out/r/run_initial.csv'))-1; print('$s', r['wall_s']*1e6/n)"
+        python3 -c "import json; r=json.load(open('$out/r/timings.json'))['runs'][0]; n=sum(1 for _ in open('$out/r/run_initial.csv'))-1; print('$s', r['wall_s']*1e6/n)"
     done
 done > "$out/log"
 python3 - "$out/log" <<'PY'

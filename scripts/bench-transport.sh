@@ -22,7 +22,7 @@ iox() { # label, env value of VM_ALWAYS_WAKE
     VM_ALWAYS_WAKE=$2 scripts/cosim.sh --no-build --job "$job" --out "$out/iox" \
         --robot "target/release/robot-proc run --model rigid" --cutter "target/release/cutter-proc run --engine analytic" \
         -- --quiet --until initial > /dev/null
-    python3 -c "import json; r=json.load(open('$out/iox/summary.json'))['runs'][0]; s=r['wall_s']; n=sum(1 for _ in open('$out/iox/run_initial.csv'))-1; print('$1 steps %d run %.3f s (%.2f µs/step)' % (n, s, s*1e6/n))"
+    python3 -c "import json; r=json.load(open('$out/iox/timings.json'))['runs'][0]; s=r['wall_s']; n=sum(1 for _ in open('$out/iox/run_initial.csv'))-1; print('$1 steps %d run %.3f s (%.2f µs/step)' % (n, s, s*1e6/n))"
 }
 for i in $(seq "$n"); do
     target/release/inproc-run "$job" "$out/in" rigid analytic direct | sed 's/^direct /direct /'

@@ -17,8 +17,10 @@
 #   --no-build     do not run cargo build
 #   (env COSIM_BIN_DIR: folder of the binaries, default target/<profile>)
 #
-# Exit code: the first failure's exit code (0 when all three succeed; 130 on Ctrl-C). Whatever happens, no
-# shared memory of the prefix is left behind.
+# Exit code: the root cause's — 0 when all three succeed; 2 for bad input whoever finds it (a launcher option,
+# the job, a process's own check, a prefix already in use); 1 for a failed run or a dead or stalled peer (a peer
+# killed by a signal included); 130 on Ctrl-C. The optimiser's code is preferred (it names the root cause), else
+# the first failure's. Whatever happens, no shared memory of the prefix is left behind.
 set -u
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 job="$root/optimiser-proc/jobs/paper-case.toml"
@@ -33,6 +35,10 @@ deadline=5
 extra=()
 while [ $# -gt 0 ]; do
     case "$1" in
+        --job|--out|--robot|--cutter|--prefix|--deadline-s)
+            if [ $# -lt 2 ]; then echo "cosim.sh: $1 needs a value (see --help)" >&2; exit 2; fi ;;
+    esac
+    case "$1" in
         --job) job="$2"; shift 2 ;;
         --out) out="$2"; shift 2 ;;
         --robot) robot_cmd="$2"; shift 2 ;;
@@ -43,10 +49,11 @@ while [ $# -gt 0 ]; do
         --check) check=1; shift ;;
         --no-build) build=0; shift ;;
         --) shift; extra=("$@"); break ;;
-        -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "cosim.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
+if [ -d "$job" ]; then echo "cosim.sh: job file $job is a directory" >&2; exit 2; fi
 if [ ! -f "$job" ]; then echo "cosim.sh: job file $job not found" >&2; exit 2; fi
 # The prefix names shared-memory files that the cleanup below deletes by pattern: refuse anything but the
 # characters the binaries accept (no '_', which ends the file prefix, so one prefix never matches another's files).
@@ -70,20 +77,48 @@ read -r -a robot_argv <<< "$robot_cmd"
 read -r -a cutter_argv <<< "$cutter_cmd"
 
 cleanup() {
-    "$bin/robot-proc" cleanup --prefix "$prefix" > /dev/null 2>&1
-    # Anything left now belongs to processes of this set that are all gone.
-    rm -rf /dev/shm/iox2_vm_"${prefix}"_* 2> /dev/null
-    find /tmp/iceoryx2 -name "iox2_vm_${prefix}_*" -exec rm -rf {} + 2> /dev/null
+    # Dead nodes of the prefix are cleaned; the files are removed only when no live node is left (exit 0): a
+    # live one belongs to a running set that must not lose its shared memory.
+    if "$bin/robot-proc" cleanup --prefix "$prefix" > /dev/null 2>&1; then
+        # Anything left now belongs to processes of this set that are all gone.
+        rm -rf /dev/shm/iox2_vm_"${prefix}"_* 2> /dev/null
+        find /tmp/iceoryx2 -name "iox2_vm_${prefix}_*" -exec rm -rf {} + 2> /dev/null
+    fi
+    [ -n "${lock:-}" ] && rm -f "$lock"
 }
+
+# One process set per prefix: a second launch with the prefix of a running set is refused before anything
+# starts (a second set would break the first). The lock is held by this launcher and inherited by its children,
+# so it is released when the whole set is gone (also after kill -9); the node probe also catches a set started
+# without this launcher, and cleans what a dead set left.
+lock=""
+if command -v flock > /dev/null 2>&1; then
+    lockfile="${TMPDIR:-/tmp}/cosim-${prefix}.lock"
+    if exec 9> "$lockfile"; then
+        if ! flock -n 9; then
+            echo "cosim.sh: prefix $prefix is in use by a running process set (launcher lock $lockfile held)" >&2
+            exit 2
+        fi
+        lock="$lockfile"
+    fi
+fi
+probe=$("$bin/robot-proc" cleanup --prefix "$prefix" 2>&1 > /dev/null)
+if [ $? -eq 2 ]; then
+    echo "cosim.sh: ${probe#robot-proc: error: }" >&2
+    [ -n "$lock" ] && rm -f "$lock"
+    exit 2
+fi
 
 declare -A name_of
 pids=()
+opt_pid=""
 start() { # name argv...
     local name="$1"; shift
     "$@" &
     local pid=$!
     pids+=("$pid")
     name_of[$pid]="$name"
+    [ "$name" = optimiser ] && opt_pid=$pid
 }
 
 interrupted=0
@@ -102,6 +137,7 @@ else
 fi
 
 first_fail=0
+opt_code=""
 declare -A live
 for p in "${pids[@]}"; do live[$p]=1; done
 while [ "${#live[@]}" -gt 0 ]; do
@@ -113,18 +149,32 @@ while [ "${#live[@]}" -gt 0 ]; do
         continue
     fi
     unset "live[$finished]"
+    [ "$finished" = "$opt_pid" ] && opt_code=$code
     if [ "$code" -ne 0 ] && [ "$first_fail" -eq 0 ]; then
         first_fail=$code
-        echo "cosim.sh: ${name_of[$finished]} exited with code $code" >&2
+        if [ "$code" -gt 128 ] && [ "$code" -ne 130 ]; then
+            echo "cosim.sh: ${name_of[$finished]} was killed by signal $((code - 128))" >&2
+        else
+            echo "cosim.sh: ${name_of[$finished]} exited with code $code" >&2
+        fi
         # The others are told through the abort channel and exit within milliseconds; one that had not joined
         # yet (still in its handshake) is stopped after a short grace period, and one that ignores SIGTERM (stopped,
         # or stuck in a computation) is killed after a second one.
         ( sleep 2; for p in "${pids[@]}"; do kill -TERM "$p" 2> /dev/null; done
-          sleep 3; for p in "${pids[@]}"; do kill -KILL "$p" 2> /dev/null; done ) &
+          sleep 3; for p in "${pids[@]}"; do kill -KILL "$p" 2> /dev/null; done ) 9>&- &
         killer=$!
     fi
 done
 [ -n "${killer:-}" ] && kill "$killer" 2> /dev/null
 cleanup
-if [ "$interrupted" = 1 ] && [ "$first_fail" -eq 0 ]; then first_fail=130; fi
-exit "$first_fail"
+# The exit code names the root cause: the optimiser's when it gave one (1 run failed, 2 bad input, 130
+# interrupted: it hears every peer's reason), else the first failure's, a signal (kill -9) counting as a failed run.
+case "$opt_code" in
+    1|2|130) status=$opt_code ;;
+    *) case "$first_fail" in
+           0|1|2|130) status=$first_fail ;;
+           *) status=1 ;;
+       esac ;;
+esac
+if [ "$interrupted" = 1 ] && [ "$status" -eq 0 ]; then status=130; fi
+exit "$status"

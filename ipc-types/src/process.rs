@@ -78,7 +78,7 @@ impl PeerConfig {
     fn endpoint(&self, role: Role) -> Result<Endpoint<IoxTransport>, i32> {
         match IoxTransport::new(&self.prefix, role) {
             Ok(t) => Ok(Endpoint::new(t, self.wait).with_interrupt(self.interrupt.clone())),
-            Err(e) => Err(fail(role, None, exit_code::RUN_FAILED, &e)),
+            Err(e) => Err(fail(role, None, e.exit_code(), &e)),
         }
     }
 }
@@ -126,10 +126,15 @@ pub fn refuse_peer(role: Role, cfg: &PeerConfig, err: &dyn std::error::Error) ->
     exit_code::BAD_INPUT
 }
 
-/// `cleanup` subcommand: remove what dead processes of a co-simulation left in shared memory.
+/// `cleanup` subcommand: remove what dead processes of a co-simulation left in shared memory. Exits 2 (after
+/// cleaning the dead ones) when a live node of the prefix remains: the prefix is in use by a running set, which
+/// is what the launcher probes before it starts one.
 pub fn cleanup(role: Role, prefix: &str) -> i32 {
     match iox::cleanup_dead_nodes(prefix) {
         Ok(n) => {
+            if let Err(e) = iox::check_prefix_free(prefix) {
+                return fail(role, None, e.exit_code(), &e);
+            }
             let files = iox::remove_domain_files_if_unused(prefix);
             println!(
                 "cleaned {n} dead node(s), removed {} domain file(s)",

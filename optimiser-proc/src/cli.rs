@@ -30,13 +30,13 @@ pub struct ConnectArgs {
     #[arg(long)]
     pub prefix: String,
     /// Deadline for a peer's message during a run (s).
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 5.0)]
     pub deadline_s: f64,
     /// Deadline for the peers to answer the handshake, their checks of the job included (s).
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 30.0)]
     pub startup_s: f64,
     /// Busy-poll time before blocking on the wake event (µs); the optimiser is off the critical path.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     pub spin_us: u64,
 }
 
@@ -55,16 +55,26 @@ pub struct RunArgs {
     /// Moving-average window(s) of the troubled-area detection (ms of trajectory time). Several values run the
     /// window-size study (paper §3): one feedrate optimisation per window, tabulated in window_study.csv; the
     /// best becomes the optimised stage.
-    #[arg(long, value_delimiter = ',', default_value = "100")]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_delimiter = ',',
+        default_value = "100"
+    )]
     pub windows_ms: Vec<f64>,
     /// Feed bounds of the local levels as fractions of the nominal feed: lo,hi.
-    #[arg(long, value_delimiter = ',', default_value = "0.5,1.5")]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_delimiter = ',',
+        default_value = "0.5,1.5"
+    )]
     pub feed_bounds: Vec<f64>,
     /// Objective evaluations allowed to Nelder–Mead.
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 16)]
     pub max_evaluations: usize,
     /// Weight of the cycle time in the feedrate objective, f = e_acc·(1 + w·(T/T_comp − 1)); 0 = the paper's.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub cycle_time_weight: f64,
 }
 
@@ -104,7 +114,7 @@ impl ConnectArgs {
             ("--startup-s", self.startup_s),
         ] {
             if !(v.is_finite() && v > 0.0 && v <= 3600.0) {
-                return Err(format!("{name} {v} outside (0, 3600] s"));
+                return Err(format!("{name} {v}: allowed (0, 3600] s"));
             }
         }
         Ok(WaitConfig {

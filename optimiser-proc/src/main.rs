@@ -55,6 +55,20 @@ fn real_main(cli: Cli) -> i32 {
                 eprintln!("optimiser-proc: error: {e}");
                 return exit_code::BAD_INPUT;
             }
+            // An unwritable results folder is bad input found before the first co-simulation; the peers,
+            // already started by the launcher, are told.
+            if let Err(e) = probe_out(&run.out) {
+                eprintln!("optimiser-proc: error: {e}");
+                if ipc_types::names::validate_prefix(&connect.prefix).is_ok() {
+                    abort_peers(
+                        &connect.prefix,
+                        Role::Optimiser,
+                        exit_code::BAD_INPUT,
+                        &format!("optimiser: {e}"),
+                    );
+                }
+                return exit_code::BAD_INPUT;
+            }
             let (job, src, traj, mut cosim) = match connect_set(&connect) {
                 Ok(x) => x,
                 Err(code) => return code,
@@ -87,6 +101,21 @@ fn real_main(cli: Cli) -> i32 {
     }
 }
 
+/// Create the results folder `out` and write (then remove) a probe file in it: the message naming the folder
+/// on `Err`.
+fn probe_out(out: &std::path::Path) -> Result<(), String> {
+    let bad = |e: std::io::Error| {
+        format!(
+            "--out {}: cannot write the results there: {e}",
+            out.display()
+        )
+    };
+    std::fs::create_dir_all(out).map_err(bad)?;
+    let probe = out.join(format!(".optimiser-proc-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(bad)?;
+    std::fs::remove_file(&probe).map_err(bad)
+}
+
 /// Load the job, build its trajectory and join the process set: after the handshake the robot and the cutter
 /// have checked the job they own. Every failure is printed and the peers told; `Err` carries the exit code.
 fn connect_set(c: &ConnectArgs) -> Result<(Job, JobSource, Trajectory, Cosim<IoxTransport>), i32> {
@@ -102,8 +131,8 @@ fn connect_set(c: &ConnectArgs) -> Result<(Job, JobSource, Trajectory, Cosim<Iox
         .and_then(|(j, src)| prepare_trajectory(&j, &src).map(|(t, _)| (j, src, t)))
         .map_err(|e| fail(Some(&c.prefix), exit_code::BAD_INPUT, &e))?;
     job.warn_program();
-    let transport = IoxTransport::new(&c.prefix, Role::Optimiser)
-        .map_err(|e| fail(None, exit_code::RUN_FAILED, &e))?;
+    let transport =
+        IoxTransport::new(&c.prefix, Role::Optimiser).map_err(|e| fail(None, e.exit_code(), &e))?;
     let ep = Endpoint::new(transport, wait).with_interrupt(flag);
     let cosim = Cosim::connect(ep).map_err(|e| {
         let code = e.exit_code();

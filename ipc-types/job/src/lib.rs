@@ -29,6 +29,7 @@ use std::path::Path;
 
 pub use frames::{mm3, pose_from_wire, pose_to_wire, tool_orientation};
 pub use kinds::{Engine, RobotModel, Stage};
+pub use path::{BYTES_PER_STEP, MAX_DURATION_S, MAX_STEPS};
 pub use schema::{
     CompensationSection, CuttingSection, PathSection, RobotSection, SimulationSection,
     StockSection, ToolSection,
@@ -52,16 +53,39 @@ pub struct Job {
 }
 
 impl Job {
-    /// Read, parse and validate a job file.
+    /// Read, parse and validate a job file. A folder is refused as such ([`JobError::Io`], "is a directory"),
+    /// a file that is not UTF-8 text at the line of its first invalid byte ([`JobError::Parse`]).
     pub fn load(path: &Path) -> Result<(Job, JobSource), JobError> {
-        let text = std::fs::read_to_string(path).map_err(|source| JobError::Io {
+        let io = |source| JobError::Io {
             path: path.to_path_buf(),
             source,
-        })?;
-        let src = JobSource {
-            file: path.display().to_string(),
-            text,
         };
+        if path.is_dir() {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::IsADirectory,
+                "is a directory, not a job file",
+            )));
+        }
+        let bytes = std::fs::read(path).map_err(io)?;
+        let file = path.display().to_string();
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let bytes = e.as_bytes();
+            let at = e.utf8_error().valid_up_to();
+            let line_start = bytes[..at]
+                .iter()
+                .rposition(|b| *b == b'\n')
+                .map_or(0, |i| i + 1);
+            JobError::Parse {
+                file: file.clone(),
+                line: bytes[..at].iter().filter(|b| **b == b'\n').count() + 1,
+                message: format!(
+                    "invalid UTF-8 (byte 0x{:02x} at column {}): a job file is UTF-8 text",
+                    bytes[at],
+                    at - line_start + 1
+                ),
+            }
+        })?;
+        let src = JobSource { file, text };
         let job = Job::parse(&src)?;
         Ok((job, src))
     }

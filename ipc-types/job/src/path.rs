@@ -13,6 +13,19 @@ use crate::schema::PathSection;
 use crate::source::{JobError, JobSource};
 use crate::Job;
 
+/// The most time steps of one run ([`Job::check_steps`]): 20 million, ≈ 2000 s at dt = 1e-4 s (the
+/// bundled pass has ≈ 27 000), ≈ [`BYTES_PER_STEP`] × 20e6 ≈ 5 GB of plan and records.
+pub const MAX_STEPS: u64 = 20_000_000;
+
+/// The longest trajectory whose step count is blamed on `simulation.dt_s`; a longer one is blamed on its feed.
+pub const MAX_DURATION_S: f64 = 3600.0;
+
+/// A lower estimate of the memory of one step in the optimiser: the sample, the setpoint and the nominal point
+/// of the plan, and the robot's and the cutter's records of the step (a setpoint's size each).
+pub const BYTES_PER_STEP: usize = std::mem::size_of::<trajectory::SetpointSample>()
+    + 3 * std::mem::size_of::<ipc_types::Setpoint>()
+    + std::mem::size_of::<[f64; 3]>();
+
 /// The G-code errors of a program as job errors: one is [`JobError::Parse`] naming the program file and its
 /// line, several are [`JobError::Program`] (every one on its own `file:line: message` line); any other error is
 /// given back.
@@ -192,7 +205,80 @@ impl Job {
     /// [`Job::try_trajectory`] with its errors as job errors (exit code 2): a program the path construction
     /// refuses (rapid between feed moves, reversal, feeds beyond the limits) is an error at `path.program`
     /// quoting the program's own file:line; a straight-path error is at `path`.
+    ///
+    /// The trajectory is also refused when it would take more than [`MAX_STEPS`] time steps at `dt`
+    /// ([`Job::check_steps`]), before anything is sampled.
     pub fn trajectory(&self, src: &JobSource) -> Result<Trajectory, JobError> {
+        let traj = self.trajectory_unchecked(src)?;
+        self.check_steps(src, &traj)?;
+        Ok(traj)
+    }
+
+    /// Time steps of one run of `traj` at the job's dt: ⌈duration / dt⌉ + 1 (the samples of
+    /// [`trajectory::setpoints`]), saturated at `u64::MAX`.
+    pub fn steps(&self, traj: &Trajectory) -> u64 {
+        let n = (traj.duration() / self.dt()).ceil();
+        if n.is_finite() && n < u64::MAX as f64 {
+            n as u64 + 1
+        } else {
+            u64::MAX
+        }
+    }
+
+    /// Refuse a run of more than [`MAX_STEPS`] steps (its plan and records alone would take
+    /// ≈ [`BYTES_PER_STEP`] bytes a step, and a run hours), before anything is allocated: located at
+    /// `simulation.dt_s` when the trajectory lasts at most [`MAX_DURATION_S`] (a larger dt fits), else at the
+    /// feed that makes it that long (`cutting.feed_per_tooth_mm` for a straight pass, the program line of the
+    /// slowest F word for a program).
+    pub fn check_steps(&self, src: &JobSource, traj: &Trajectory) -> Result<(), JobError> {
+        let steps = self.steps(traj);
+        if steps <= MAX_STEPS {
+            return Ok(());
+        }
+        let duration = traj.duration();
+        let what = format!(
+            "at most {MAX_STEPS} time steps a run (the trajectory lasts {duration:.4e} s: {steps} steps, ≈ {:.1} GB of plan and records)",
+            steps as f64 * BYTES_PER_STEP as f64 * 1e-9
+        );
+        if duration <= MAX_DURATION_S {
+            return Err(JobError::invalid(
+                src,
+                "simulation.dt_s",
+                self.dt(),
+                format!("dt_s ≥ {:.3e} s, {what}", duration / MAX_STEPS as f64),
+            ));
+        }
+        let allowed =
+            format!("a trajectory of at most {MAX_DURATION_S} s; {what}: the feed is too slow");
+        match &self.program {
+            Some(p) => {
+                let slowest = p
+                    .feed_blocks()
+                    .filter(|b| b.feed.is_some())
+                    .min_by(|a, b| a.feed.unwrap_or(0.0).total_cmp(&b.feed.unwrap_or(0.0)));
+                match slowest {
+                    Some(b) => Err(JobError::Parse {
+                        file: p.file.clone(),
+                        line: b.line,
+                        message: format!(
+                            "F{} mm/min is invalid: allowed {allowed}",
+                            b.feed.unwrap_or(0.0) * 6e4
+                        ),
+                    }),
+                    None => Err(JobError::invalid(src, "path.program", "(feed)", allowed)),
+                }
+            }
+            None => Err(JobError::invalid(
+                src,
+                "cutting.feed_per_tooth_mm",
+                self.cutting.feed_per_tooth_mm,
+                allowed,
+            )),
+        }
+    }
+
+    /// [`Job::trajectory`] without the step cap.
+    fn trajectory_unchecked(&self, src: &JobSource) -> Result<Trajectory, JobError> {
         self.try_trajectory().map_err(|e| {
             program_error(e).unwrap_or_else(|e| match &self.path.program {
                 Some(name) => {

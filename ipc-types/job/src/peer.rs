@@ -44,12 +44,12 @@ pub struct PeerArgs {
     #[arg(long)]
     pub prefix: String,
     /// Deadline for a peer's message during a run (s).
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 5.0)]
     pub deadline_s: f64,
     /// Busy-poll time before blocking on the wake event (µs). It should exceed the peer's step time (the dexel
     /// cutter takes ≈ 30 µs, the flexible robot ≈ 12 µs): a receiver that blocks at every step pays a wake-up
     /// system call and a reschedule per step (BENCHMARKS.md).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100)]
     pub spin_us: u64,
 }
 
@@ -64,7 +64,7 @@ impl PeerArgs {
         }
         let d = self.deadline_s;
         if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
-            eprintln!("{name}: error: --deadline-s {d} outside (0, 3600] s");
+            eprintln!("{name}: error: --deadline-s {d}: allowed (0, 3600] s");
             return Err(exit_code::BAD_INPUT);
         }
         let interrupt = interrupt_flag().map_err(|e| {

@@ -236,3 +236,88 @@ fn pitch_sum_checked() {
     let e = Job::parse(&src(&text)).unwrap_err().to_string();
     assert!(e.contains("tool.pitch_deg") && e.contains("360"), "{e}");
 }
+
+/// A fresh scratch folder for one test.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("ipc-job-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn tiny_dt_is_refused_before_sampling_at_its_line() {
+    let text = SAMPLE.replace("dt_s = 1e-4", "dt_s = 1e-8");
+    let s = src(&text);
+    let job = Job::parse(&s).expect("dt is in range");
+    let t0 = std::time::Instant::now();
+    let e = job.trajectory(&s).unwrap_err().to_string();
+    assert!(
+        t0.elapsed().as_secs_f64() < 5.0,
+        "the check must not sample"
+    );
+    let line = line(&text, "dt_s");
+    assert!(
+        e.contains(&format!("job.toml:{line}: simulation.dt_s = ")),
+        "{e}"
+    );
+    assert!(e.contains(&job::MAX_STEPS.to_string()), "{e}");
+    // The bundled step is well inside the cap.
+    let ok = src(SAMPLE);
+    let job = Job::parse(&ok).unwrap();
+    let traj = job.trajectory(&ok).unwrap();
+    assert!(job.steps(&traj) < job::MAX_STEPS / 100);
+}
+
+#[test]
+fn tiny_feed_is_refused_at_the_feed() {
+    let text = SAMPLE.replace("feed_per_tooth_mm = 0.1", "feed_per_tooth_mm = 1e-5");
+    let s = src(&text);
+    let job = Job::parse(&s).expect("feed is in range");
+    let e = job.trajectory(&s).unwrap_err().to_string();
+    let line = line(&text, "feed_per_tooth_mm");
+    assert!(
+        e.contains(&format!("job.toml:{line}: cutting.feed_per_tooth_mm = ")),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_folder_as_job_file_is_refused_as_such() {
+    let dir = scratch("folder-job");
+    let e = Job::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("is a directory"), "{e}");
+}
+
+#[test]
+fn non_utf8_job_file_names_the_line_of_the_bad_byte() {
+    let dir = scratch("latin1-job");
+    let file = dir.join("job.toml");
+    let mut bytes = SAMPLE.as_bytes().to_vec();
+    let at = SAMPLE.find("# ").unwrap_or(SAMPLE.find("[tool]").unwrap());
+    bytes.splice(at..at, b"# caf\xe9\n".iter().copied());
+    std::fs::write(&file, &bytes).unwrap();
+    let e = Job::load(&file).unwrap_err().to_string();
+    let line = SAMPLE[..at].matches('\n').count() + 1;
+    assert!(
+        e.contains(&format!("job.toml:{line}: invalid UTF-8")),
+        "{e}"
+    );
+}
+
+#[test]
+fn tiny_program_feed_names_the_f_word_line() {
+    let path = "program = \"p.nc\"\ntool_axis = [0.0, 0.0, -1.0]\nprogram_origin_mm = [1340.0, 5.0, 328.0]\n";
+    let src = program_job(
+        "tiny-f",
+        path,
+        &[(
+            "p.nc",
+            "G21 G90\nG0 X0 Y0 Z0\nG1 X1 F100\nG1 X90 F0.001\nM30\n",
+        )],
+    );
+    let job = Job::parse(&src).expect("program parses");
+    let e = job.trajectory(&src).unwrap_err().to_string();
+    assert!(e.contains("p.nc:4:"), "{e}");
+    assert!(!e.contains("dt"), "{e}");
+}

@@ -158,6 +158,47 @@ pub fn remove_domain_files_if_unused(prefix: &str) -> Vec<String> {
     removed
 }
 
+/// Names of the live nodes of `prefix` (dead ones are cleaned on the way), skipping the node `except`.
+fn alive_nodes(
+    config: &Config,
+    except: Option<&iceoryx2::identifiers::UniqueNodeId>,
+) -> Result<Vec<String>, TransportError> {
+    let mut alive = Vec::new();
+    let mut dead = Vec::new();
+    Node::<S>::list(config, |state| {
+        match state {
+            NodeState::Alive(view) if Some(view.id()) != except => {
+                let name = view
+                    .details()
+                    .as_ref()
+                    .map_or_else(|| "?".to_string(), |d| d.name().as_str().to_string());
+                alive.push(name);
+            }
+            NodeState::Dead(view) => dead.push(view),
+            _ => {}
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| setup_err("node list", e))?;
+    for view in dead {
+        let _ = view.try_remove_stale_resources();
+    }
+    Ok(alive)
+}
+
+/// Refuse a prefix that a running process set uses: `Err(PrefixInUse)` naming a live node of it. Dead nodes
+/// (a set killed with `kill -9`) are cleaned and do not count.
+pub fn check_prefix_free(prefix: &str) -> Result<(), TransportError> {
+    let config = config_for(prefix)?;
+    match alive_nodes(&config, None)?.into_iter().next() {
+        Some(node) => Err(TransportError::PrefixInUse {
+            prefix: prefix.to_string(),
+            node,
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Remove the resources of dead nodes of `prefix` (peers killed without cleanup). Returns how many were cleaned.
 pub fn cleanup_dead_nodes(prefix: &str) -> Result<usize, TransportError> {
     let config = config_for(prefix)?;
@@ -198,6 +239,17 @@ impl IoxTransport {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<S>()
             .map_err(|e| setup_err(format!("iceoryx2 node {nn}"), e))?;
+        // A live node of this role and prefix belongs to a running set: joining it would break that set.
+        // (Checked after creating ours, so that of two racing processes neither goes on unnoticed.)
+        if let Some(other) = alive_nodes(&config, Some(node.id()))?
+            .into_iter()
+            .find(|n| *n == nn)
+        {
+            return Err(TransportError::PrefixInUse {
+                prefix: prefix.to_string(),
+                node: other,
+            });
+        }
 
         let wake_name = wake_service_name(prefix, role);
         let listener = event_service(&node, &wake_name)?

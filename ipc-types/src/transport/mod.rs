@@ -65,6 +65,19 @@ pub enum TransportError {
     /// This role may not publish on that channel.
     #[error("{role} does not publish on {channel}")]
     NotAPublisher { role: Role, channel: &'static str },
+    /// Another running process set uses this prefix (a live node of the same name exists).
+    #[error("prefix {prefix} is in use by a running process set (node {node} alive)")]
+    PrefixInUse { prefix: String, node: String },
+}
+
+impl TransportError {
+    /// The exit code of a process that fails with this error: bad input (2) for a prefix in use, else 1.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            TransportError::PrefixInUse { .. } => crate::endpoint::exit_code::BAD_INPUT,
+            _ => crate::endpoint::exit_code::RUN_FAILED,
+        }
+    }
 }
 
 /// Liveness of a peer process as seen by the transport.

@@ -8,9 +8,9 @@ use ipc_types::Transport;
 use job::Stage;
 
 use crate::compensation::{mirror, mirror_in};
-use crate::record::{run_csv, write_file};
+use crate::record::run_csv;
 
-use super::{io_err, Simulated, StageError, Workflow};
+use super::{Simulated, StageError, Workflow};
 
 impl<T: Transport> Workflow<'_, T> {
     /// Mirroring iterations from `start` (already simulated); returns the best iterate. `sections`, when given,
@@ -32,8 +32,10 @@ impl<T: Transport> Workflow<'_, T> {
                 None => mirror(&mut traj, &last_recs, &p)?,
             }
             let sim = self.simulate(&traj, stage, it)?;
-            let csv = self.out.join(format!("run_{}_{it:02}.csv", stage.name()));
-            write_file(&csv, &run_csv(&sim.records)).map_err(|e| io_err(&csv, e))?;
+            self.write_out(
+                &format!("run_{}_{it:02}.csv", stage.name()),
+                &run_csv(&sim.records),
+            )?;
             let improved = sim.metrics.accumulated_error_mm2
                 < best.metrics.accumulated_error_mm2 * (1.0 - p.min_improvement);
             let better = sim.metrics.accumulated_error_mm2 < best.metrics.accumulated_error_mm2;

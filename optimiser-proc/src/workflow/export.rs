@@ -6,9 +6,7 @@
 use ipc_types::Transport;
 use job::Stage;
 
-use crate::record::write_file;
-
-use super::{io_err, Simulated, StageError, Workflow};
+use super::{Simulated, StageError, Workflow};
 
 /// Distance of the clearance points of a straight-path job back along the tool axis (m).
 const CLEARANCE: f64 = 5e-3;
@@ -30,7 +28,7 @@ impl<T: Transport> Workflow<'_, T> {
     ///   first and last nodes.
     /// - `corrected_setpoints.csv`: the commanded TCP pose at every time step (world frame, `ipc_types::csv`
     ///   setpoint columns).
-    pub fn export(&self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
+    pub fn export(&mut self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
         let traj = &sim.trajectory;
         let path = &self.job.path;
         let program = self.job.program.as_ref();
@@ -104,9 +102,7 @@ impl<T: Transport> Workflow<'_, T> {
             g.push_str(&format!("G0 {}\n", xyz(*p)));
         }
         g.push_str("M30\n");
-        let p = self.out.join("corrected.nc");
-        write_file(&p, &g).map_err(|e| io_err(&p, e))?;
-        let p = self.out.join("corrected_setpoints.csv");
-        write_file(&p, &sim.plan.setpoints_csv()).map_err(|e| io_err(&p, e))
+        self.write_out("corrected.nc", &g)?;
+        self.write_out("corrected_setpoints.csv", &sim.plan.setpoints_csv())
     }
 }

@@ -31,6 +31,7 @@
 //! of the checkpoint), the robot honouring `reset = 0`, and `Workflow::simulate` starting the setpoint stream at
 //! the checkpoint's step and splicing the records before it from the reference run.
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -51,6 +52,7 @@ use summary::{RunLog, Summary};
 mod compensated;
 mod export;
 mod initial;
+pub mod manifest;
 pub mod optimised;
 pub mod summary;
 mod window_study;
@@ -162,6 +164,8 @@ pub struct Workflow<'a, T: Transport> {
     /// The stages finished so far, in order (for the figures drawn after each stage).
     finished: Vec<(Stage, Simulated)>,
     started: Instant,
+    /// Names of the files this run wrote into `out` (listed in its manifest).
+    written: BTreeSet<String>,
     /// Called with a line of progress text after each co-simulation.
     pub on_run: Box<dyn FnMut(&RunLog) + 'a>,
 }
@@ -218,6 +222,8 @@ impl<'a, T: Transport> Workflow<'a, T> {
             feedrate: None,
             window_study: None,
         };
+        // The folder holds one run's files only: remove what a previous run of this tool wrote there.
+        manifest::remove_previous(out);
         Self {
             cosim,
             job,
@@ -227,6 +233,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             station_range: None,
             finished: Vec::new(),
             started: Instant::now(),
+            written: BTreeSet::new(),
             on_run: Box::new(|_| {}),
         }
     }
@@ -270,8 +277,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
     /// the stages so far — all of it stays on disk if a later stage fails.
     fn finish_stage(&mut self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
         let name = stage.name();
-        let csv = self.out.join(format!("run_{name}.csv"));
-        write_file(&csv, &run_csv(&sim.records)).map_err(|e| io_err(&csv, e))?;
+        self.write_out(&format!("run_{name}.csv"), &run_csv(&sim.records))?;
         self.summary
             .stages
             .insert(name.to_string(), sim.metrics.clone());
@@ -290,19 +296,44 @@ impl<'a, T: Transport> Workflow<'a, T> {
         }
         self.finished.retain(|(n, _)| *n != stage);
         self.finished.push((stage, sim.clone()));
-        self.write_summary()?;
-        self.plot()
+        let figures = self.plot()?;
+        for f in &figures {
+            self.wrote(&[&f.svg, &f.png]);
+        }
+        self.write_summary()
     }
 
-    /// Write `summary.json` (with the wall time so far).
+    /// Write `name` into the results folder and list it in the manifest.
+    fn write_out(&mut self, name: &str, text: &str) -> Result<(), StageError> {
+        let p = self.out.join(name);
+        write_file(&p, text).map_err(|e| io_err(&p, e))?;
+        self.written.insert(name.to_string());
+        Ok(())
+    }
+
+    /// List files written by a helper (figures) in the manifest.
+    fn wrote(&mut self, paths: &[&Path]) {
+        for p in paths {
+            if let Some(n) = p.file_name() {
+                self.written.insert(n.to_string_lossy().into_owned());
+            }
+        }
+    }
+
+    /// Write `summary.json`, `timings.json` (with the wall time so far) and the manifest of the files written so far.
     pub fn write_summary(&mut self) -> Result<(), StageError> {
         self.summary.wall_s = self.started.elapsed().as_secs_f64();
         let p = self.out.join("summary.json");
-        self.summary.write(&p).map_err(|e| io_err(&p, e))
+        self.summary.write(&p).map_err(|e| io_err(&p, e))?;
+        self.written.insert("summary.json".to_string());
+        let t = self.summary.timings_json().map_err(|e| io_err(&p, e))?;
+        self.write_out("timings.json", &t)?;
+        let m = self.out.join(manifest::MANIFEST);
+        manifest::write(&self.out, &self.written).map_err(|e| io_err(&m, e))
     }
 
     /// Figures of the stages finished so far: error along s, error distribution, speed profile.
-    fn plot(&self) -> Result<(), StageError> {
+    fn plot(&self) -> Result<Vec<crate::plots::PlotFiles>, StageError> {
         let sims = &self.finished;
         let series: Vec<(&str, Vec<(f64, f64)>)> = sims
             .iter()
@@ -325,14 +356,17 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let refs: Vec<(&str, &[(f64, f64)])> =
             series.iter().map(|(n, p)| (*n, p.as_slice())).collect();
         let stem = self.out.join("error_along_s");
-        crate::plots::plot_error_along_s(&stem, &refs, self.params.metrics.threshold_m)
-            .map_err(|e| io_err(&stem, e))?;
+        let mut files =
+            vec![
+                crate::plots::plot_error_along_s(&stem, &refs, self.params.metrics.threshold_m)
+                    .map_err(|e| io_err(&stem, e))?,
+            ];
         let hists: Vec<(&str, &crate::metrics::Histogram)> = sims
             .iter()
             .map(|(n, s)| (n.name(), &s.metrics.histogram))
             .collect();
         let stem = self.out.join("error_distribution");
-        crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?;
+        files.push(crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?);
         let feeds: Vec<(&str, Vec<(f64, f64)>)> = sims
             .iter()
             .map(|(n, s)| {
@@ -345,7 +379,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let refs: Vec<(&str, &[(f64, f64)])> =
             feeds.iter().map(|(n, p)| (*n, p.as_slice())).collect();
         let stem = self.out.join("speed_profile");
-        crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?;
-        Ok(())
+        files.push(crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?);
+        Ok(files)
     }
 }

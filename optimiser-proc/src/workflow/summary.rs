@@ -28,7 +28,9 @@ pub struct RunLog {
     pub accumulated_error_mm2: f64,
     /// Share of stations below the threshold.
     pub share_below_threshold: f64,
-    /// Wall time of the co-simulation (s).
+    /// Wall time of the co-simulation (s): written to `timings.json`, not to `summary.json` (which stays
+    /// byte-identical across reruns).
+    #[serde(skip)]
     pub wall_s: f64,
 }
 
@@ -93,7 +95,8 @@ pub struct Summary {
     pub runs: Vec<RunLog>,
     /// Number of co-simulations.
     pub co_simulations: usize,
-    /// Wall time so far (s).
+    /// Wall time so far (s): written to `timings.json`, not to `summary.json`.
+    #[serde(skip)]
     pub wall_s: f64,
     /// Feedrate stage details, once it ran.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -108,6 +111,35 @@ impl Summary {
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
         let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
         write_file(path, &text)
+    }
+
+    /// `timings.json`: the wall times kept out of `summary.json` — the total so far (`wall_s`) and each
+    /// co-simulation's (`runs`: stage, iteration, `wall_s`, in the order of `summary.json`'s `runs`).
+    pub fn timings_json(&self) -> std::io::Result<String> {
+        #[derive(Serialize)]
+        struct RunTiming {
+            stage: Stage,
+            iteration: usize,
+            wall_s: f64,
+        }
+        #[derive(Serialize)]
+        struct Timings {
+            wall_s: f64,
+            runs: Vec<RunTiming>,
+        }
+        let t = Timings {
+            wall_s: self.wall_s,
+            runs: self
+                .runs
+                .iter()
+                .map(|r| RunTiming {
+                    stage: r.stage,
+                    iteration: r.iteration,
+                    wall_s: r.wall_s,
+                })
+                .collect(),
+        };
+        serde_json::to_string_pretty(&t).map_err(std::io::Error::other)
     }
 }
 

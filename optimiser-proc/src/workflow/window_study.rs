@@ -6,11 +6,9 @@
 use ipc_types::Transport;
 use job::Stage;
 
-use crate::record::write_file;
-
 use super::optimised::FeedrateParams;
 use super::summary::{FeedrateReport, WindowStudyRow};
-use super::{io_err, Simulated, StageError, Workflow};
+use super::{Simulated, StageError, Workflow};
 
 /// Column names of `window_study.csv`.
 const COLUMNS: &str =
@@ -63,8 +61,7 @@ impl<T: Transport> Workflow<'_, T> {
                 r.cycle_time_s
             ));
         }
-        let p = self.out.join("window_study.csv");
-        write_file(&p, &csv).map_err(|e| io_err(&p, e))?;
+        self.write_out("window_study.csv", &csv)?;
         Ok((sim, rows))
     }
 }

@@ -304,3 +304,18 @@ fn parse_file_reports_io_and_file_name() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn exponent_notation_is_refused_as_such() {
+    let (line, msg) = parse_err("G21\nG1 X7.5e1 F100\n");
+    assert_eq!(line, 2);
+    assert!(
+        msg.contains("'X7.5e1': exponent notation is not G-code (write X75)"),
+        "{msg}"
+    );
+    let (_, msg) = parse_err("G1 X1 F1.2E-3\n");
+    assert!(
+        msg.contains("'F1.2E-3'") && msg.contains("exponent"),
+        "{msg}"
+    );
+}

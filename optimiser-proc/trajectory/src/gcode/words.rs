@@ -100,6 +100,28 @@ pub(super) fn tokenize(raw: &str) -> Result<Vec<Word>, String> {
                     "word '{letter}' has no number (followed by \"{next}\")"
                 ));
             }
+            // `7.5e1`: a float literal of other languages, not G-code (an E right after a number would read
+            // as an unsupported E word, which misleads).
+            if matches!(chars.get(j), Some('e' | 'E')) && number.chars().any(|d| d.is_ascii_digit())
+            {
+                let mut k = j + 1;
+                if matches!(chars.get(k), Some('+' | '-')) {
+                    k += 1;
+                }
+                if chars.get(k).is_some_and(char::is_ascii_digit) {
+                    while chars.get(k).is_some_and(char::is_ascii_digit) {
+                        k += 1;
+                    }
+                    let literal: String = chars[start..k].iter().collect();
+                    let hint = literal
+                        .parse::<f64>()
+                        .map(|v| format!(" (write {letter}{v})"))
+                        .unwrap_or_default();
+                    return Err(format!(
+                        "'{letter}{literal}': exponent notation is not G-code{hint}"
+                    ));
+                }
+            }
             let value: f64 = number
                 .parse()
                 .ok()
