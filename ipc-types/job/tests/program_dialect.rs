@@ -2,37 +2,10 @@
 //! change, spindle, work offset, G43 H, coolant, program end) loads with its job file and gives a single-pass
 //! trajectory; a program with several bad lines is refused with every error on its own `file:line:` line.
 
-use job::{Job, JobError, JobSource};
+mod common;
 
-/// The job file's sections before `[path]` (as in `job_file.rs`).
-const HEAD: &str = r#"
-[simulation]
-dt_s = 1e-4
-
-[tool]
-diameter_mm = 10.0
-pitch_deg = [170.0, 190.0]
-helix_deg = 30.0
-flute_length_mm = 25.0
-
-[cutting]
-spindle_speed_rpm = 11250.0
-feed_per_tooth_mm = 0.1
-axial_slices = 16
-shear_coefficients_mpa = [733.5, 346.5, 127.9]
-edge_coefficients_n_per_mm = [13.0, 10.0, 2.8]
-
-[stock]
-min_mm = [1350.0, 0.0, 300.0]
-max_mm = [1450.0, 50.0, 330.0]
-
-[robot]
-base_position_mm = [0.0, 0.0, 0.0]
-base_rpy_deg = [0.0, 0.0, 0.0]
-tool_offset_mm = [0.0, 0.0, 250.0]
-reference_configuration_deg = [0.0, 45.0, 90.0, 0.0, 45.0, 0.0]
-
-"#;
+use common::program_job;
+use job::{Job, JobError};
 
 /// A Fusion 360 (Fanuc post) single pass: approach, plunge, a line, a quarter circle, a line, retract.
 const FUSION: &str = "%
@@ -62,20 +35,6 @@ M5
 M30
 %
 ";
-
-/// A job file with `path` as its `[path]` section and the given program files, written to a fresh folder.
-fn program_job(name: &str, path: &str, programs: &[(&str, &str)]) -> JobSource {
-    let dir = std::env::temp_dir().join(format!("job-dialect-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    for (f, t) in programs {
-        std::fs::write(dir.join(f), t).unwrap();
-    }
-    JobSource {
-        file: dir.join("job.toml").display().to_string(),
-        text: format!("{HEAD}[path]\n{path}"),
-    }
-}
 
 const PATH: &str = "program = \"fusion.nc\"\nprogram_origin_mm = [1365.0, 0.0, 330.0]\n\
                     tool_axis = [0.0, 0.0, -1.0]\n";
