@@ -1,6 +1,6 @@
 //! Pins the robot's own check of the job (`robot_proc::checks::check_reach`): the paper-case job passes with one
 //! checked sample every `REACH_STRIDE` samples of its nominal trajectory plus the last one, and a job whose
-//! `path.end_mm` is far out of reach fails with the error located at that key's line of the job file.
+//! `path.end_mm` (or whose program) is far out of reach fails with the error located at that key's line of the job file.
 
 use std::path::PathBuf;
 
@@ -55,6 +55,35 @@ fn end_out_of_reach_is_located_at_path_end_mm() {
     assert!(err.contains(&format!("paper-case.toml:{line}:")), "{err}");
     assert!(
         err.contains("a pose the robot reaches from robot.reference_configuration_deg"),
+        "{err}"
+    );
+}
+
+#[test]
+fn program_out_of_reach_is_located_at_path_program() {
+    // The paper case as a G-code job, its program frame moved 2.5 m further out in x: the program's pass leaves
+    // the TX200's reach (2194 mm to the flange) and the error names `path.program` at its line.
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../optimiser-proc/jobs/paper-case-gcode.toml");
+    let text = std::fs::read_to_string(&file).expect("paper-case G-code job");
+    let before = "program_origin_mm = [1457.44, 0.0, 306.07]";
+    assert!(text.contains(before), "paper case program origin changed");
+    let src = JobSource {
+        file: file.display().to_string(),
+        text: text.replace(before, "program_origin_mm = [3957.44, 0.0, 306.07]"),
+    };
+    let line = src
+        .text
+        .lines()
+        .position(|l| l.starts_with("program ="))
+        .expect("program line")
+        + 1;
+    let job = Job::parse(&src).expect("the edited job is valid as a file");
+    let err = check_reach(&job, &src)
+        .expect_err("the moved program is out of reach")
+        .to_string();
+    assert!(
+        err.contains(&format!("paper-case-gcode.toml:{line}: path.program")),
         "{err}"
     );
 }
