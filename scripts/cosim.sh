@@ -111,11 +111,19 @@ fi
 
 declare -A name_of
 pids=()
+filters=()
 opt_pid=""
 start() { # name argv...
     local name="$1"; shift
-    "$@" &
+    # Each process's stderr goes through its own line-buffered filter that prefixes its name: lines of
+    # different processes never interleave within a line, and each says where it comes from.
+    local fd
+    # (The filter ignores SIGINT/SIGTERM: it must outlive its process, which still reports after a Ctrl-C.)
+    exec {fd}> >(trap '' INT TERM; exec sed -u "s/^/$(printf '%-9s' "$name")| /" >&2 9>&-)
+    filters+=("$!")
+    "$@" 2>&"$fd" &
     local pid=$!
+    exec {fd}>&-
     pids+=("$pid")
     name_of[$pid]="$name"
     [ "$name" = optimiser ] && opt_pid=$pid
@@ -177,4 +185,6 @@ case "$opt_code" in
        esac ;;
 esac
 if [ "$interrupted" = 1 ] && [ "$status" -eq 0 ]; then status=130; fi
+# The filters end when their process's stderr closes: let them flush before returning.
+for f in "${filters[@]}"; do wait "$f" 2> /dev/null; done
 exit "$status"

@@ -137,11 +137,9 @@ fn connect_set(c: &ConnectArgs) -> Result<(Job, JobSource, Trajectory, Cosim<Iox
     let cosim = Cosim::connect(ep).map_err(|e| {
         let code = e.exit_code();
         print_error("optimiser-proc", &e);
-        // A peer that refused or aborted told the others already.
-        if !matches!(
-            e,
-            CosimError::PeerRejected { .. } | CosimError::PeerAborted { .. }
-        ) {
+        // A peer that aborted told the others already. A refusal is passed on: a peer that joined after the
+        // refusing one sent its abort would otherwise wait for commands until its startup deadline.
+        if !matches!(e, CosimError::PeerAborted { .. }) {
             abort_peers(&c.prefix, Role::Optimiser, code, &format!("optimiser: {e}"));
         }
         code

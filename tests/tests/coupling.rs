@@ -271,7 +271,7 @@ fn e3_stalled_cutter_is_named_and_the_launcher_returns() {
     assert!(
         e.contains("robot-proc: error: cutter did not send")
             && e.lines()
-                .any(|l| l.starts_with("optimiser-proc: error:") && l.contains("cutter")),
+                .any(|l| l.contains("| optimiser-proc: error:") && l.contains("cutter")),
         "both peers name the stalled cutter: {e}"
     );
     assert!(t < Duration::from_secs(30), "returned after {t:?}");

@@ -125,4 +125,14 @@ fn cutter_refuses_a_cut_deeper_than_its_flutes() {
             && err.contains(&located),
         "the cutter's own check reaches the user, located: {err}"
     );
+    // Through the launcher each process's lines carry its name (one filter per process: no interleaving).
+    for (who, line) in [
+        ("cutter   | ", "cutter-proc: error: "),
+        ("optimiser| ", "optimiser-proc: error: "),
+    ] {
+        assert!(
+            err.lines().any(|l| l.starts_with(&format!("{who}{line}"))),
+            "{who:?} prefix: {err}"
+        );
+    }
 }
