@@ -13,7 +13,8 @@ run() { # label tree bindir
   out=$(mktemp -d)
   COSIM_BIN_DIR=$3 bash $2/scripts/cosim.sh --no-build --job $job --out $out \
     --robot "$3/robot-proc run --model rigid" --cutter "$3/cutter-proc run --engine analytic" -- --quiet --until initial > /dev/null 2>&1
-  python3 -c "import json; r=json.load(open('$out/timings.json'))['runs'][0]; s=r['wall_s']; n=sum(1 for _ in open('$out/run_initial.csv'))-1; print('$1 %.2f' % (s*1e6/n))"
+  # The wall times are in timings.json (in summary.json for builds before it existed).
+  python3 -c "import json, os; f='$out/timings.json'; f=f if os.path.exists(f) else '$out/summary.json'; r=json.load(open(f))['runs'][0]; s=r['wall_s']; n=sum(1 for _ in open('$out/run_initial.csv'))-1; print('$1 %.2f' % (s*1e6/n))"
   rm -rf $out
 }
 for i in $(seq "$n"); do
