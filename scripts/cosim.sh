@@ -76,6 +76,15 @@ bin="${COSIM_BIN_DIR:-${CARGO_TARGET_DIR:-$root/target}/$profile}"
 read -r -a robot_argv <<< "$robot_cmd"
 read -r -a cutter_argv <<< "$cutter_cmd"
 
+# The job file (schema, ranges, program, trajectory) is checked once, here, before any process starts: a bad
+# one is reported once, not by each of the three processes that read it.
+"$bin/optimiser-proc" validate --job "$job"
+code=$?
+if [ "$code" -ne 0 ]; then
+    [ "$code" -eq 2 ] && exit 2
+    echo "cosim.sh: cannot check the job with $bin/optimiser-proc (exit code $code)" >&2; exit 1
+fi
+
 cleanup() {
     # Dead nodes of the prefix are cleaned; the files are removed only when no live node is left (exit 0): a
     # live one belongs to a running set that must not lose its shared memory.

@@ -676,20 +676,15 @@ pub trait StepLoop {
     }
 }
 
-/// A peer whose checks refused the job: wait for the optimiser's first command (the handshake), answer it with
-/// an abort of exit code 2 carrying `reason` (the located error), and return the error to exit with. The
-/// optimiser reports it as [`CosimError::PeerRejected`].
-pub fn refuse<T: Transport>(ep: &mut Endpoint<T>, reason: &str) -> CosimError {
+/// A peer whose checks refused the job: wait for the optimiser's first command (the handshake) and answer it
+/// with an abort of exit code 2 carrying `reason` (the located error); the optimiser reports it to the user as
+/// [`CosimError::PeerRejected`]. `Err`: no optimiser asked before the startup deadline (or an interrupt): the
+/// refusal reached nobody (it is still published, for whoever listens).
+pub fn refuse<T: Transport>(ep: &mut Endpoint<T>, reason: &str) -> Result<(), CosimError> {
     // Waiting first makes sure the optimiser listens: an abort published before it subscribed would be lost.
     let r = ep.recv_control(Phase::Startup);
     ep.send_abort(exit_code::BAD_INPUT, reason);
-    match r {
-        Ok(_) | Err(CosimError::PeerTimeout { .. }) => CosimError::PeerRejected {
-            peer: ep.role(),
-            reason: reason.to_string(),
-        },
-        Err(e) => e,
-    }
+    r.map(|_| ())
 }
 
 /// The control loop of a peer process: answer the handshake, run each announced run, acknowledge its end,

@@ -105,7 +105,14 @@ where
         Ok(()) => on_success(lp),
         Err(e) => {
             let code = e.cosim().map_or(exit_code::RUN_FAILED, |c| c.exit_code());
-            print_error(&role.process_name(), &e);
+            // A peer that aborted on bad input printed its reason itself (or the optimiser relays it): say it
+            // once, not once per process.
+            match e.cosim() {
+                Some(CosimError::PeerAborted { exit_code: 2, .. }) => {
+                    tracing::info!("{}: {e}", role.process_name())
+                }
+                _ => print_error(&role.process_name(), &e),
+            }
             // Peers that aborted already know; tell the others.
             if !matches!(e.cosim(), Some(CosimError::PeerAborted { .. })) {
                 ep.send_abort(code, &format!("{}: {e}", role.name()));
@@ -119,9 +126,16 @@ where
 /// process owns. It is printed here, sent to the optimiser as the answer to its handshake, and the process
 /// exits 2.
 pub fn refuse_peer(role: Role, cfg: &PeerConfig, err: &dyn std::error::Error) -> i32 {
-    print_error(&role.process_name(), err);
-    if let Ok(mut ep) = cfg.endpoint(role) {
-        refuse(&mut ep, &err.to_string());
+    let delivered = match cfg.endpoint(role) {
+        Ok(mut ep) => refuse(&mut ep, &err.to_string()).is_ok(),
+        Err(_) => false,
+    };
+    // The optimiser prints a delivered refusal (`<process> refused the job: …`): print it here only if it
+    // reached nobody, so that the user reads it once.
+    if delivered {
+        tracing::info!("{}: refused the job: {err}", role.process_name());
+    } else {
+        print_error(&role.process_name(), err);
     }
     exit_code::BAD_INPUT
 }

@@ -94,6 +94,13 @@ pub enum Command {
         #[command(flatten)]
         connect: ConnectArgs,
     },
+    /// Check the job file, its G-code program and its trajectory here, without a process set; silent when it is
+    /// valid. `scripts/cosim.sh` runs it before starting the processes, so that a bad job file is reported once.
+    Validate {
+        /// Job file (TOML).
+        #[arg(long)]
+        job: PathBuf,
+    },
     /// Write the job's setpoints as CSV (input of `robot-proc standalone`).
     Setpoints {
         /// Job file (TOML).

@@ -36,6 +36,12 @@ fn real_main(cli: Cli) -> i32 {
             Ok((job, src, traj, cosim)) => report_check(&job, &src, &traj, cosim),
             Err(code) => code,
         },
+        Command::Validate { job } => {
+            match Job::load(&job).and_then(|(j, src)| j.trajectory(&src)) {
+                Ok(_) => exit_code::OK,
+                Err(e) => fail(None, exit_code::BAD_INPUT, &e),
+            }
+        }
         Command::Setpoints { job, out } => {
             let plan = match Job::load(&job).and_then(|(j, src)| prepare_trajectory(&j, &src)) {
                 Ok((_, p)) => p,

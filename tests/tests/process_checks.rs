@@ -125,14 +125,17 @@ fn cutter_refuses_a_cut_deeper_than_its_flutes() {
             && err.contains(&located),
         "the cutter's own check reaches the user, located: {err}"
     );
-    // Through the launcher each process's lines carry its name (one filter per process: no interleaving).
-    for (who, line) in [
-        ("cutter   | ", "cutter-proc: error: "),
-        ("optimiser| ", "optimiser-proc: error: "),
-    ] {
-        assert!(
-            err.lines().any(|l| l.starts_with(&format!("{who}{line}"))),
-            "{who:?} prefix: {err}"
-        );
-    }
+    // Through the launcher each process's lines carry its name (one filter per process: no interleaving), and
+    // the refusal is printed once, by the optimiser that received it.
+    assert!(
+        err.lines()
+            .any(|l| l
+                .starts_with("optimiser| optimiser-proc: error: cutter-proc refused the job: ")),
+        "prefixed: {err}"
+    );
+    assert_eq!(
+        err.matches(&located).count(),
+        1,
+        "the refusal is printed once: {err}"
+    );
 }
