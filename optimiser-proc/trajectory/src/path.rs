@@ -159,8 +159,8 @@ impl Path {
         if let Some(r) = run.iter().find(|b| !b.is_feed()) {
             return Err(TrajectoryError::InvalidPath {
                 message: format!(
-                    "{}:{}: rapid G0 between feed moves; one path is one machining pass, split the program \
-                     with Program::passes()",
+                    "{}:{}: rapid G0 between feed moves: a program of several passes is not simulated yet (one \
+                     job is one machining pass: give each pass its own program and job)",
                     program.file, r.line
                 ),
             });
