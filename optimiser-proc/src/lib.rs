@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod plan;
 pub mod plots;
 pub mod record;
+pub mod sections;
 pub mod workflow;
 
 pub use cosim::Cosim;

@@ -492,6 +492,10 @@ pub struct StageMetrics {
     /// `compensated` the `*_vs_initial` pair, for `optimised` all four.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gains: Option<Gains>,
+    /// The figures of each cutting section (machining pass), when the run was evaluated on sections
+    /// ([`crate::sections::section_metrics`]); empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sections: Vec<crate::sections::SectionMetrics>,
 }
 
 /// Compute the [`StageMetrics`] of a run from its error samples; `cycle_time_s` (s, finite, ≥ 0) is reported as is.
@@ -536,6 +540,7 @@ pub fn stage_metrics_in(
         t_cut_start_s: samples[a].t,
         t_cut_end_s: samples[b].t,
         gains: None,
+        sections: Vec::new(),
     })
 }
 

@@ -200,17 +200,49 @@ fn unsupported_word_names_program_file_and_line() {
 }
 
 #[test]
-fn rapid_between_feed_moves_is_refused_with_its_line() {
+fn rapid_between_feed_moves_is_simulated_at_the_rapid_speed_with_stops() {
+    // A 45 mm pass, a 10 mm rapid along the same line, a 35 mm pass: one trajectory of 90 mm.
     let nc = "G21 G90\nG0 X-15. Y0. Z-2.\nG1 X30. F2250.\nG0 X40.\nG1 X75.\n";
-    let file = scratch("rapid", &gcode_job_text(), &[("paper-case.nc", nc)]);
+    let text = gcode_job_text().replace("tool_axis = ", "rapid_speed_mm_s = 60.0\ntool_axis = ");
+    let file = scratch("rapid", &text, &[("paper-case.nc", nc)]);
     let (job, src) = Job::load(&file).unwrap();
-    let e = prepare_trajectory(&job, &src).unwrap_err().to_string();
-    let key_line = line_of(&src.text, "program =");
+    let (traj, plan) = prepare_trajectory(&job, &src).unwrap();
+    assert!((traj.path.length() - 0.090).abs() < 1e-12);
+    assert_eq!(traj.path.feed_runs().len(), 2);
+    let stops = traj.path.stops();
+    assert_eq!(stops.len(), 2);
+    assert!((stops[0] - 0.045).abs() < 1e-12 && (stops[1] - 0.055).abs() < 1e-12);
+    // At rest at both stops; the rapid at (at most) 60 mm/s, the passes at (at most) F2250 = 37.5 mm/s.
+    let mut top_rapid: f64 = 0.0;
+    for sp in &plan.setpoints {
+        if traj.path.is_rapid_at(sp.s) {
+            top_rapid = top_rapid.max(sp.feed);
+        } else {
+            assert!(
+                sp.feed <= 0.0375 * (1.0 + 1e-12),
+                "{} at s = {}",
+                sp.feed,
+                sp.s
+            );
+        }
+    }
     assert!(
-        e.contains(&format!("job.toml:{key_line}: path.program")),
+        top_rapid > 0.030 && top_rapid <= 0.060 * (1.0 + 1e-12),
+        "{top_rapid}"
+    );
+    for &s in stops {
+        let t = traj.profile.time_at(s);
+        assert!(traj.profile.eval(t).s_dot.abs() < 1e-9);
+    }
+    // The rapid speed is range-checked at its line.
+    let bad = gcode_job_text().replace("tool_axis = ", "rapid_speed_mm_s = 0.0\ntool_axis = ");
+    let file = scratch("rapid-bad", &bad, &[("paper-case.nc", nc)]);
+    let e = Job::load(&file).unwrap_err().to_string();
+    let line = line_of(&bad, "rapid_speed_mm_s");
+    assert!(
+        e.contains(&format!("job.toml:{line}: path.rapid_speed_mm_s")),
         "{e}"
     );
-    assert!(e.contains("paper-case.nc:4:") && e.contains("rapid"), "{e}");
 }
 
 #[test]

@@ -337,6 +337,7 @@ fn stage(cord_um: f64, acc_mm2: f64) -> StageMetrics {
         t_cut_start_s: 0.0,
         t_cut_end_s: 1.0,
         gains: None,
+        sections: Vec::new(),
     }
 }
 

@@ -385,7 +385,15 @@ fn evaluations(s: &Summary) -> Vec<(Vec<f64>, f64, Option<f64>)> {
         .unwrap()
         .evaluations
         .iter()
-        .map(|(l, f, c)| (l.clone(), *f, c.is_finite().then_some(*c)))
+        .map(|(l, f, c)| {
+            // An infeasible level set has no objective value (never the penalty) and no cord error.
+            assert_eq!(f.is_none(), !c.is_finite(), "{l:?}: {f:?} {c}");
+            (
+                l.clone(),
+                f.unwrap_or(f64::NAN),
+                c.is_finite().then_some(*c),
+            )
+        })
         .collect()
 }
 

@@ -163,15 +163,20 @@ impl Job {
         if let Some(j) = self.path.max_jerk_m_s3 {
             limits.j_max = j;
         }
-        // Room above the nominal feed for the feedrate optimisation (bounds up to 1.5 × nominal).
-        limits.v_max = limits.v_max.max(2.0 * self.feed_rate()).max(2.0 * top_feed);
+        // Room above the nominal feed for the feedrate optimisation (bounds up to 1.5 × nominal), and the rapids.
+        limits.v_max = limits
+            .v_max
+            .max(2.0 * self.feed_rate())
+            .max(2.0 * top_feed)
+            .max(self.rapid_speed());
         (params, limits)
     }
 
     /// The job's nominal trajectory, from rest to rest with the jerk-limited profile:
     /// - straight job: the pass `path.start_mm` → `path.end_mm` at v_f = f_z·z·N;
-    /// - program job: the machining pass of `path.program` placed by [`Job::world_from_program`], at the feeds
-    ///   of its F words (one profile level per run of equal F).
+    /// - program job: the whole of `path.program` from its first feed move to its last one (rapids between
+    ///   passes included, at [`Job::rapid_speed`], the profile at rest at both ends of each rapid) placed by
+    ///   [`Job::world_from_program`], at the feeds of its F words (one profile level per run of equal F).
     ///
     /// The tool orientation is fixed: +z along `path.tool_axis`, +x along the initial feed direction (the first
     /// feed move not parallel to the axis) projected normal to it. Errors: see [`Job::trajectory`].
@@ -199,7 +204,12 @@ impl Job {
             .filter_map(|b| b.feed)
             .fold(0.0, f64::max);
         let (params, limits) = self.trajectory_settings(&feed_dir, top_feed);
-        Trajectory::from_program(program, &params, limits)
+        Trajectory::from_program_with_rapids(program, &params, limits, self.rapid_speed())
+    }
+
+    /// Speed of the rapid moves along the path (m/s): `path.rapid_speed_mm_s`, default 0.1 m/s.
+    pub fn rapid_speed(&self) -> f64 {
+        self.path.rapid_speed_mm_s.unwrap_or(100.0) * 1e-3
     }
 
     /// [`Job::try_trajectory`] with its errors as job errors (exit code 2): a program the path construction

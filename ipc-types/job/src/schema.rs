@@ -106,8 +106,9 @@ pub struct PathSection {
     /// End of the straight TCP path (mm, world). Required without `program`, refused with it.
     #[serde(default)]
     pub end_mm: Option<[f64; 3]>,
-    /// G-code program of the tool path, a file name relative to the job file's folder (or absolute). One
-    /// machining pass: rapids only before the first and after the last feed move. Default: none (straight).
+    /// G-code program of the tool path, a file name relative to the job file's folder (or absolute): the whole
+    /// program is simulated from its first feed move to its last one, rapids between passes included. Default:
+    /// none (straight).
     #[serde(default)]
     pub program: Option<String>,
     /// Origin of the program frame in the world (mm). Only with `program`; default [0, 0, 0].
@@ -128,6 +129,10 @@ pub struct PathSection {
     /// Path jerk limit of the profile (m/s³). Default 10.
     #[serde(default)]
     pub max_jerk_m_s3: Option<f64>,
+    /// Speed of the rapid (G0) moves of a program along the path (mm/s), reached under the same acceleration
+    /// and jerk limits; the profile stops at both ends of every rapid. Default 100 (6 m/min).
+    #[serde(default)]
+    pub rapid_speed_mm_s: Option<f64>,
 }
 
 /// Path compensation settings (mirroring).

@@ -165,6 +165,13 @@ impl JobFile {
             100.0,
         )?;
         optional(src, "path.max_jerk_m_s3", p.max_jerk_m_s3, 1e-2, 1e4)?;
+        optional(
+            src,
+            "path.rapid_speed_mm_s",
+            p.rapid_speed_mm_s,
+            0.1,
+            5000.0,
+        )?;
         if let Some(c) = &self.compensation {
             if let Some(n) = c.max_iterations {
                 if n > 100 {

@@ -21,7 +21,8 @@ impl<T: Transport> Workflow<'_, T> {
 
     /// Export the corrected program of the final stage `stage` — what goes to the robot:
     /// - `corrected.nc`: G-code, one `G1` per path node at its compensated position, with the feed F of the final
-    ///   speed profile over the section ending at that node (mm, mm/min). For a job given as a G-code program
+    ///   speed profile over the section ending at that node (mm, mm/min); the rapids between passes as one `G0`
+    ///   to the end of each rapid block. For a job given as a G-code program
     ///   it is written in that program's frame (`path.program_origin_mm`, `program_rpy_deg`) with the program's
     ///   own rapids before and after the pass, so that it replaces the original program one for one; for a
     ///   straight-path job, in the job's world frame, approached and left along the tool axis 5 mm above the
@@ -93,8 +94,19 @@ impl<T: Transport> Workflow<'_, T> {
             g.push_str(&format!("G0 {}\n", xyz(start)));
         }
         for i in 1..nodes.len() {
-            // Feed of the section ending at this node: the profile's speed in the middle of the section.
             let sm = 0.5 * (s_nodes[i - 1] + s_nodes[i]);
+            if traj.path.is_rapid_at(sm) {
+                // A rapid between passes: one G0 to its end (its inner nodes are on the straight line, and
+                // the nodes of a rapid are never moved).
+                if i + 1 == nodes.len()
+                    || !traj.path.is_rapid_at(0.5 * (s_nodes[i] + s_nodes[i + 1]))
+                    || traj.path.stops().contains(&s_nodes[i])
+                {
+                    g.push_str(&format!("G0 {}\n", xyz(node_mm(i))));
+                }
+                continue;
+            }
+            // Feed of the section ending at this node: the profile's speed in the middle of the section.
             let fm = traj.profile.speed_at(sm) * 60e3;
             g.push_str(&format!("G1 {} F{:.1}\n", xyz(node_mm(i)), fm.max(1.0)));
         }

@@ -1,13 +1,16 @@
 //! Stage 1 of the paper's Fig. 1: the initial run — the CAM trajectory as is, co-simulated once. Its records
 //! give the reference error of every gain (Table 2) and the start of the path compensation. The common station
 //! range of the accumulated error (Eq. 7) of every run is fixed here: the nominal engagement that cutter-proc
-//! reported in the handshake.
+//! reported in the handshake, and the cutting sections (the machining passes with material, [`crate::sections`]):
+//! in a program of several passes, the extent of each pass the initial run actually cut.
 
 use ipc_types::Transport;
 use job::Stage;
 use trajectory::Trajectory;
 
-use super::{Simulated, StageError, Workflow};
+use crate::sections::{narrow_to_cut, nominal_sections};
+
+use super::{error_samples, Simulated, StageError, Workflow};
 
 impl<T: Transport> Workflow<'_, T> {
     /// Stage 1: the trajectory as the CAM gave it. Fixes the common station range to the nominal engagement
@@ -15,7 +18,45 @@ impl<T: Transport> Workflow<'_, T> {
     pub fn initial(&mut self, traj: &Trajectory) -> Result<Simulated, StageError> {
         self.station_range = self.cosim.engagement().map(|e| (e[0], e[1]));
         self.summary.station_range_mm = self.station_range.map(|(a, b)| [a * 1e3, b * 1e3]);
-        let sim = self.simulate(traj, Stage::Initial, 0)?;
+        let nominal = nominal_sections(&traj.path, self.station_range);
+        let (plan, recs, wall_s) = self.run_once(traj)?;
+        if nominal.len() > 1 {
+            // Several passes: keep where the initial run cut (the stock carries over from pass to pass).
+            let (kept, air) = narrow_to_cut(&nominal, &error_samples(&recs));
+            if kept.is_empty() {
+                return Err(StageError::Metrics {
+                    stage: Stage::Initial,
+                    source: crate::metrics::MetricsError::NoCuttingInterval,
+                });
+            }
+            for a in &air {
+                tracing::warn!(
+                    "program lines {}–{}: the pass cuts no material in the initial run (air pass): not a \
+                     cutting section",
+                    a.lines.0,
+                    a.lines.1
+                );
+            }
+            self.summary.air_passes = air.iter().map(|a| [a.lines.0, a.lines.1]).collect();
+            self.sections = Some(kept);
+        } else {
+            self.sections = Some(nominal);
+        }
+        let sim = self.evaluate(traj, plan, recs, wall_s, Stage::Initial, 0)?;
+        let n = sim.metrics.sections.len();
+        self.set_status(
+            Stage::Initial,
+            "done",
+            format!(
+                "the program as given, {} cutting section{}{}",
+                n,
+                if n == 1 { "" } else { "s" },
+                match self.summary.air_passes.len() {
+                    0 => String::new(),
+                    k => format!(", {k} air pass{}", if k == 1 { "" } else { "es" }),
+                }
+            ),
+        );
         self.finish_stage(Stage::Initial, &sim)?;
         Ok(sim)
     }

@@ -41,13 +41,12 @@ use trajectory::Trajectory;
 
 use crate::compensation::CompensationParams;
 use crate::cosim::Cosim;
-use crate::metrics::{
-    stage_metrics_in, ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics,
-};
+use crate::metrics::{ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics};
 use crate::plan::{plan_from, Plan};
 use crate::record::{records, run_csv, write_file, StepRecord};
+use crate::sections::{section_metrics, CutSection};
 
-use summary::{RunLog, Summary};
+use summary::{RunLog, StageStatus, Summary};
 
 mod compensated;
 mod export;
@@ -161,6 +160,9 @@ pub struct Workflow<'a, T: Transport> {
     /// (reported by cutter-proc, [`Cosim::engagement`]), set by [`Self::initial`]; `None` = each run's own
     /// cutting interval.
     pub station_range: Option<(f64, f64)>,
+    /// The cutting sections (machining passes with material) every run is evaluated on
+    /// ([`crate::sections`]), fixed by [`Self::initial`]; `None` before it.
+    pub sections: Option<Vec<CutSection>>,
     /// The stages finished so far, in order (for the figures drawn after each stage).
     finished: Vec<(Stage, Simulated)>,
     started: Instant,
@@ -214,6 +216,8 @@ impl<'a, T: Transport> Workflow<'a, T> {
             threshold_um: params.metrics.threshold_m * 1e6,
             station_spacing_mm: params.metrics.station_spacing_m * 1e3,
             station_range_mm: None,
+            air_passes: Vec::new(),
+            statuses: Default::default(),
             stages: Default::default(),
             gains: Gains::default(),
             runs: Vec::new(),
@@ -231,6 +235,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             params,
             summary,
             station_range: None,
+            sections: None,
             finished: Vec::new(),
             started: Instant::now(),
             written: BTreeSet::new(),
@@ -245,15 +250,39 @@ impl<'a, T: Transport> Workflow<'a, T> {
         stage: Stage,
         iteration: usize,
     ) -> Result<Simulated, StageError> {
+        let (plan, recs, wall_s) = self.run_once(traj)?;
+        self.evaluate(traj, plan, recs, wall_s, stage, iteration)
+    }
+
+    /// Co-simulate a trajectory once: its plan, its records and the wall time of the run (s).
+    fn run_once(&mut self, traj: &Trajectory) -> Result<(Plan, Vec<StepRecord>, f64), StageError> {
         let plan = plan_from(traj, self.job.dt())?;
         let t0 = Instant::now();
         let trace = self.cosim.run(&plan.setpoints, plan.dt, |_| {})?;
         let wall_s = t0.elapsed().as_secs_f64();
         let recs = records(&plan, &trace);
+        Ok((plan, recs, wall_s))
+    }
+
+    /// The metrics of a run on the workflow's sections, logged as one co-simulation of `stage`.
+    fn evaluate(
+        &mut self,
+        traj: &Trajectory,
+        plan: Plan,
+        recs: Vec<StepRecord>,
+        wall_s: f64,
+        stage: Stage,
+        iteration: usize,
+    ) -> Result<Simulated, StageError> {
         let cycle = (plan.setpoints.len().saturating_sub(1)) as f64 * plan.dt;
         let samples = error_samples(&recs);
-        let metrics = stage_metrics_in(&samples, cycle, &self.params.metrics, self.station_range)
-            .map_err(|source| StageError::Metrics { stage, source })?;
+        let metrics = section_metrics(
+            &samples,
+            cycle,
+            &self.params.metrics,
+            self.sections.as_deref(),
+        )
+        .map_err(|source| StageError::Metrics { stage, source })?;
         let log = RunLog {
             stage,
             iteration,
@@ -303,6 +332,13 @@ impl<'a, T: Transport> Workflow<'a, T> {
         self.write_summary()
     }
 
+    /// Record what became of a stage (written with the summary).
+    fn set_status(&mut self, stage: Stage, status: &'static str, reason: String) {
+        self.summary
+            .statuses
+            .insert(stage.name().to_string(), StageStatus { status, reason });
+    }
+
     /// Write `name` into the results folder and list it in the manifest.
     fn write_out(&mut self, name: &str, text: &str) -> Result<(), StageError> {
         let p = self.out.join(name);
@@ -340,8 +376,11 @@ impl<'a, T: Transport> Workflow<'a, T> {
             .map(|(n, s)| {
                 // Over the common station range (the error of the path where the tool meets the stock), else
                 // the in-cut samples.
-                let keep = |r: &StepRecord| match self.station_range {
-                    Some((a, b)) => r.s >= a && r.s <= b,
+                let keep = |r: &StepRecord| match &self.sections {
+                    Some(secs) => secs.iter().any(|c| match c.stations {
+                        Some((a, b)) => r.s >= a && r.s <= b,
+                        None => r.in_cut && r.s >= c.run.0 && r.s <= c.run.1,
+                    }),
                     None => r.in_cut,
                 };
                 let pts = s

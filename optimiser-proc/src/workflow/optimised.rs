@@ -65,22 +65,49 @@ impl<T: Transport> Workflow<'_, T> {
         let e: Vec<f64> = recs.iter().map(|r| r.error().norm()).collect();
         let fe = |e: FeedrateError| StageError::Feedrate(e.to_string());
         let avg = centred_moving_average(&t, &e, fp.window).map_err(fe)?;
-        // Sections only where the tool meets the stock (the common station range, i.e. the nominal engagement,
-        // else the compensated run's cutting range) and where the speed profile has left its start ramp and not
-        // begun its stop ramp: an overlay cannot overlap those transitions.
-        let (a, b) = self
-            .station_range
-            .or_else(|| crate::compensation::cut_range(recs))
-            .unwrap_or((0.0, 0.0));
+        // Sections only where the tool meets the stock (each cutting section's stations — the nominal
+        // engagement inside each pass — else the compensated run's cutting range) and where the speed profile
+        // has left the start ramp of the pass and not begun its stop ramp: an overlay cannot overlap those
+        // transitions.
+        let ranges: Vec<(f64, f64)> = match &self.sections {
+            Some(secs) if !secs.is_empty() => secs
+                .iter()
+                .map(|c| {
+                    c.stations
+                        .or_else(|| {
+                            let part: Vec<_> = recs
+                                .iter()
+                                .filter(|r| r.s >= c.run.0 && r.s <= c.run.1)
+                                .cloned()
+                                .collect();
+                            crate::compensation::cut_range(&part)
+                        })
+                        .unwrap_or((0.0, 0.0))
+                })
+                .collect(),
+            _ => vec![self
+                .station_range
+                .or_else(|| crate::compensation::cut_range(recs))
+                .unwrap_or((0.0, 0.0))],
+        };
+        // An overlay holds a plateau: take the parts of each range free of every transition of the profile
+        // (the start and stop ramps of each pass, the stops inside it, the programmed feed changes).
         let tr = compensated.trajectory.profile.transitions();
-        let ramp_end = tr.iter().find(|t| t.v_from == 0.0).map_or(a, |t| t.s_end);
-        let ramp_start = tr
-            .iter()
-            .rev()
-            .find(|t| t.v_to == 0.0)
-            .map_or(b, |t| t.s_start);
-        let (a, b) = (a.max(ramp_end), b.min(ramp_start));
-        let sections = troubled_sections(&s, &avg, [a, b], &fp.troubled).map_err(fe)?;
+        let mut sections = Vec::new();
+        for (a, b) in ranges {
+            let mut lo = a;
+            for t in tr.iter().filter(|t| t.s_end > a && t.s_start < b) {
+                if t.s_start > lo {
+                    sections.extend(
+                        troubled_sections(&s, &avg, [lo, t.s_start], &fp.troubled).map_err(fe)?,
+                    );
+                }
+                lo = lo.max(t.s_end);
+            }
+            if lo < b {
+                sections.extend(troubled_sections(&s, &avg, [lo, b], &fp.troubled).map_err(fe)?);
+            }
+        }
         let v = self.job.feed_rate();
         let mut report = FeedrateReport {
             sections: sections
@@ -89,6 +116,7 @@ impl<T: Transport> Workflow<'_, T> {
                 .collect(),
             levels_mm_s: Vec::new(),
             evaluations: Vec::new(),
+            infeasible: 0,
             stop: String::new(),
             at_nominal_feed: None,
         };
@@ -96,6 +124,14 @@ impl<T: Transport> Workflow<'_, T> {
             report.stop =
                 "no troubled area: the moving-averaged error stays below the threshold".into();
             self.summary.feedrate = Some(report);
+            self.set_status(
+                Stage::Optimised,
+                "nothing to do",
+                format!(
+                    "no troubled area: the moving-averaged error stays below {:.0} µm in every cutting section",
+                    fp.troubled.threshold * 1e6
+                ),
+            );
             let sim = compensated.clone();
             self.finish_stage(Stage::Optimised, &sim)?;
             return Ok(sim);
@@ -156,14 +192,71 @@ impl<T: Transport> Workflow<'_, T> {
         // No feasible point at all: the compensated trajectory stays, at the nominal feed.
         let chosen = if best.is_some() { &res.x_best } else { &x0 };
         report.levels_mm_s = chosen.iter().map(|x| x * 1e3).collect();
+        // An infeasible level set is logged with the penalty as its value and NaN as its cord error.
+        let feasible = |ev: &&crate::feedrate::Evaluation<f64>| ev.extra.is_finite();
         report.evaluations = res
             .log
             .iter()
-            .map(|ev| (ev.x.iter().map(|x| x * 1e3).collect(), ev.f, ev.extra))
+            .map(|ev| {
+                (
+                    ev.x.iter().map(|x| x * 1e3).collect(),
+                    feasible(&ev).then_some(ev.f),
+                    ev.extra,
+                )
+            })
             .collect();
+        report.infeasible = res.log.iter().filter(|ev| !feasible(ev)).count();
         report.stop = format!("{:?} after {} evaluations", res.stop, res.evaluations);
+        let infeasible = report.infeasible;
+        let evaluations = res.log.len();
         self.summary.feedrate = Some(report);
-        let sim = best.map(|(_, s)| s).unwrap_or_else(|| compensated.clone());
+        // The compensated trajectory's objective is its accumulated error (cycle-time ratio 1).
+        let a0 = compensated.metrics.accumulated_error_mm2;
+        let f_best = best.as_ref().map_or(f64::INFINITY, |(f, _)| *f);
+        let mut sim = best.map(|(_, s)| s).unwrap_or_else(|| compensated.clone());
+        let a1 = sim.metrics.accumulated_error_mm2;
+        let infeasible_note = match infeasible {
+            0 => String::new(),
+            k => format!(
+                "; {k} of {evaluations} evaluations infeasible (the blends to those levels do not fit their \
+                 troubled sections)"
+            ),
+        };
+        if infeasible == evaluations {
+            self.set_status(
+                Stage::Optimised,
+                "no improvement",
+                format!(
+                    "every evaluated level set was infeasible{infeasible_note}: the compensated trajectory is kept"
+                ),
+            );
+        } else if f_best < a0 {
+            self.set_status(
+                Stage::Optimised,
+                "improved",
+                format!(
+                    "{n} troubled area{}: accumulated error {a0:.5} → {a1:.5} mm², cord {:.1} → {:.1} µm, cycle \
+                     {:.3} → {:.3} s{infeasible_note}",
+                    if n == 1 { "" } else { "s" },
+                    compensated.metrics.cord_error_um,
+                    sim.metrics.cord_error_um,
+                    compensated.metrics.cycle_time_s,
+                    sim.metrics.cycle_time_s
+                ),
+            );
+        } else {
+            self.set_status(
+                Stage::Optimised,
+                "no improvement",
+                format!(
+                    "{n} troubled area{}: no level set lowered the objective below the compensated stage's \
+                     accumulated error ({a0:.5} mm²; best {f_best:.5}, its accumulated error {a1:.5} mm²)\
+                     {infeasible_note}: the compensated trajectory is kept",
+                    if n == 1 { "" } else { "s" }
+                ),
+            );
+            sim = compensated.clone();
+        }
         self.finish_stage(Stage::Optimised, &sim)?;
         Ok(sim)
     }

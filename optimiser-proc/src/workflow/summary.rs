@@ -44,14 +44,28 @@ pub struct FeedrateReport {
     /// any speed change: (accumulated error mm², cord error µm). The gain of the speed change itself is the
     /// optimised stage against this baseline.
     pub at_nominal_feed: Option<(f64, f64)>,
-    /// Every objective evaluation: levels (mm/s), accumulated error (mm²), cord error (µm).
-    pub evaluations: Vec<(Vec<f64>, f64, f64)>,
+    /// Every objective evaluation: levels (mm/s), objective (the accumulated error, mm², times the cycle-time
+    /// factor when a weight is given; `null` for an infeasible level set, never the optimiser's penalty value),
+    /// cord error (µm; `null` when infeasible).
+    pub evaluations: Vec<(Vec<f64>, Option<f64>, f64)>,
+    /// Number of infeasible evaluations: level sets whose blends do not fit their troubled sections.
+    pub infeasible: usize,
     /// Chosen speed levels (mm/s), one per section.
     pub levels_mm_s: Vec<f64>,
     /// Troubled sections (s in mm, peak error in µm).
     pub sections: Vec<(f64, f64, f64)>,
     /// Why the optimiser stopped ("no troubled area" when none was above the threshold).
     pub stop: String,
+}
+
+/// What became of a stage (`summary.json` → `statuses.<stage>`): a stage never fails silently.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageStatus {
+    /// `done` (initial run), `improved`, `no improvement` (the stage's result is the previous stage's
+    /// trajectory) or `nothing to do` (e.g. no troubled area).
+    pub status: &'static str,
+    /// Why, with the figures that decided it.
+    pub reason: String,
 }
 
 /// One row of the window-size study (paper §3).
@@ -86,6 +100,11 @@ pub struct Summary {
     pub station_spacing_mm: f64,
     /// Common s-range of the accumulated-error stations, [s_in, s_out] (mm): the nominal engagement of the job.
     pub station_range_mm: Option<[f64; 2]>,
+    /// Program lines (first, last) of the passes that cut no material in the initial run (not sections).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub air_passes: Vec<[usize; 2]>,
+    /// What became of each stage, keyed by [`Stage::name`].
+    pub statuses: BTreeMap<String, StageStatus>,
     /// Metrics per stage, keyed by [`Stage::name`]: `compensated`, `initial`, `optimised` (in that order in
     /// the file).
     pub stages: BTreeMap<String, StageMetrics>,
@@ -187,6 +206,17 @@ pub fn stages_table(s: &Summary) -> String {
             ));
         }
     }
+    for stage in Stage::ALL {
+        if let Some(st) = s.statuses.get(stage.name()) {
+            t.push_str(&format!(
+                "{}: {} — {}\n",
+                stage.name(),
+                st.status,
+                st.reason
+            ));
+        }
+    }
+    t.push_str(&sections_table(s));
     let g = &s.gains;
     let pct = |v: Option<f64>| {
         v.map(|x| format!("{:.2} %", x * 100.0))
@@ -206,6 +236,43 @@ pub fn stages_table(s: &Summary) -> String {
     t
 }
 
+/// Terminal table of the cutting sections of the last stage (one row per machining pass with material, its
+/// program lines, s-range and figures), empty for a single-pass job; air passes are listed after it.
+pub fn sections_table(s: &Summary) -> String {
+    let last = Stage::ALL
+        .iter()
+        .rev()
+        .find_map(|st| s.stages.get(st.name()).map(|m| (st.name(), m)));
+    let Some((name, m)) = last else {
+        return String::new();
+    };
+    let mut t = String::new();
+    if m.sections.len() > 1 {
+        t.push_str(&format!(
+            "sections ({name}): {:<14} {:>20} {:>12} {:>18} {:>9}\n",
+            "lines", "s (mm)", "cord (µm)", "accumulated (mm²)", "stations"
+        ));
+        for (k, x) in m.sections.iter().enumerate() {
+            t.push_str(&format!(
+                "  #{:<16} {:<14} {:>20} {:>12.1} {:>18.5} {:>9}\n",
+                k + 1,
+                format!("{}–{}", x.lines[0], x.lines[1]),
+                format!("{:.1} – {:.1}", x.s_mm[0], x.s_mm[1]),
+                x.cord_error_um,
+                x.accumulated_error_mm2,
+                x.stations
+            ));
+        }
+    }
+    for a in &s.air_passes {
+        t.push_str(&format!(
+            "  air pass: lines {}–{} cut no material in the initial run (not a section)\n",
+            a[0], a[1]
+        ));
+    }
+    t
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -218,9 +285,10 @@ mod tests {
             FeedrateReport {
                 at_nominal_feed: Some((0.037506948532096344, 23.139813829699005)),
                 evaluations: vec![
-                    (vec![37.5, 41.25], 0.0375, 23.1),
-                    (vec![18.75, 56.25], 0.6, f64::NAN),
+                    (vec![37.5, 41.25], Some(0.0375), 23.1),
+                    (vec![18.75, 56.25], None, f64::NAN),
                 ],
+                infeasible: 1,
                 levels_mm_s: vec![37.5, 41.25],
                 sections: vec![(4.1, 9.75, 31.8), (12.0, 18.0, 12.5)],
                 stop: "MaxEvaluations after 4 evaluations".into(),
@@ -228,6 +296,7 @@ mod tests {
             FeedrateReport {
                 at_nominal_feed: None,
                 evaluations: Vec::new(),
+                infeasible: 0,
                 levels_mm_s: Vec::new(),
                 sections: Vec::new(),
                 stop: "no troubled area: the moving-averaged error stays below the threshold"

@@ -64,7 +64,7 @@ pub use lspb::{
     blend_distance, blend_duration, BlendPlacement, JerkSegment, Overlay, ProfileLimits,
     ProfileState, SpeedProfile, Transition,
 };
-pub use path::{vertical_tool, BlockSpan, Path, PathParameters, PathPoint};
+pub use path::{vertical_tool, BlockSpan, FeedRun, Path, PathParameters, PathPoint};
 pub use setpoints::{
     nominal_position_at, sample, setpoint_at, setpoints, SetpointSample, Setpoints, Trajectory,
 };

@@ -14,7 +14,7 @@
 //! circle-optimal value, radial error ≈ 1e-10·r for 1 mm sections on r ≥ 10 mm). At a junction of two blocks the
 //! node tangent is the normalised bisector of the incoming and outgoing tangents: tangent-continuous programs
 //! are reproduced, a sharp corner is rounded INSIDE the two adjacent sections (the corner node itself stays on
-//! the path) so that the path is C1 everywhere; a near reversal (angle > ≈172°) is rejected.
+//! the path) so that the path is C1 everywhere; a near reversal (angle > ≈172°) is a stop with a corner node (below).
 //!
 //! Abscissa. s is the arc length of the NOMINAL path, computed per section by composite Gauss–Legendre
 //! quadrature (4 sub-intervals × 5 points) of |dP/du|, and inverted by safeguarded Newton iterations
@@ -30,9 +30,15 @@
 //! node, so the edited path is C1 in s too. The edited path's own arc length is [`Path::edited_length`].
 //! With δ = 0 the edited geometry is bit-identical to the nominal one.
 //!
-//! Rapids (G0) are not part of a machining path: [`Path::from_program`] accepts rapids before the first and
-//! after the last feed block (approach/retract, dropped) and rejects a rapid between feed blocks (a second
-//! pass): split such a program with [`Program::passes`] and build one path per pass with [`Path::from_blocks`].
+//! Rapids (G0) and stops. A whole program is one path: [`Path::from_program`] keeps every block from the first
+//! feed move to the last one — feed moves, and the rapids between them (retracts, traverses, approaches of the
+//! next pass or region), each [`BlockSpan`] telling which; the rapids before the first and after the last feed
+//! move (the approach from the machine's unknown position and the final retract) are dropped. The path STOPS
+//! (ṡ = 0, the speed profile comes to rest) at every junction that touches a rapid and at every reversal of the
+//! direction, as a controller does at the end of a positioning move (exact stop): there the node is a CORNER
+//! node with its own incoming and outgoing tangents, the path is only C0, and the programmed corner is
+//! reproduced exactly instead of rounded ([`Path::stops`]). [`Path::feed_runs`] lists the maximal runs of feed
+//! blocks (the machining passes).
 
 use nalgebra::{Isometry3, Matrix4, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -79,8 +85,24 @@ pub struct BlockSpan {
     pub s_start: f64,
     /// Abscissa of the block end (m).
     pub s_end: f64,
-    /// Programmed feed (m/s), if any.
+    /// Programmed feed (m/s), if any; `None` for a rapid.
     pub feed: Option<f64>,
+    /// A rapid (G0) move: simulated in the air at the rapid speed, never machined.
+    #[serde(default)]
+    pub rapid: bool,
+}
+
+/// A machining pass of the path: a maximal run of consecutive feed blocks ([`Path::feed_runs`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FeedRun {
+    /// Abscissa of the run start (m).
+    pub s_start: f64,
+    /// Abscissa of the run end (m).
+    pub s_end: f64,
+    /// Index of its first block in [`Path::block_spans`].
+    pub first_block: usize,
+    /// Index of its last block in [`Path::block_spans`].
+    pub last_block: usize,
 }
 
 /// Differential geometry of the path at one abscissa (world frame, derivatives w.r.t. the nominal s).
@@ -129,7 +151,13 @@ struct Section {
 pub struct Path {
     params: PathParameters,
     nominal_positions: Vec<Vector3<f64>>,
+    /// Unit tangent arriving at each node (the end derivative direction of the section before it).
     tangents: Vec<Vector3<f64>>,
+    /// Unit tangent leaving each node (the start derivative direction of the section after it); differs from
+    /// `tangents` only at a corner node.
+    tangents_out: Vec<Vector3<f64>>,
+    /// Abscissae of the corner nodes where the path stops (m), increasing.
+    stops: Vec<f64>,
     displacements: Vec<Vector3<f64>>,
     displacement_slopes: Vec<Vector3<f64>>,
     nominal_orientations: Vec<UnitQuaternion<f64>>,
@@ -145,8 +173,8 @@ fn invalid(name: &'static str, message: String) -> TrajectoryError {
 }
 
 impl Path {
-    /// Builds the machining path of a parsed program: the feed blocks, with leading/trailing rapids dropped.
-    /// A rapid between feed blocks is an error (use [`Program::passes`]).
+    /// Builds the path of a whole parsed program: every block from the first feed move to the last one,
+    /// rapids between them included (module doc, "Rapids (G0) and stops").
     pub fn from_program(program: &Program, params: &PathParameters) -> Result<Self> {
         let first = program.blocks.iter().position(MotionBlock::is_feed);
         let last = program.blocks.iter().rposition(MotionBlock::is_feed);
@@ -155,17 +183,18 @@ impl Path {
                 message: format!("{}: no feed move (G1/G2/G3) in the program", program.file),
             });
         };
-        let run = &program.blocks[first..=last];
-        if let Some(r) = run.iter().find(|b| !b.is_feed()) {
-            return Err(TrajectoryError::InvalidPath {
-                message: format!(
-                    "{}:{}: rapid G0 between feed moves: a program of several passes is not simulated yet (one \
-                     job is one machining pass: give each pass its own program and job)",
-                    program.file, r.line
-                ),
-            });
-        }
-        Self::from_blocks(run, params)
+        // Blocks of zero length (a rapid to where the tool already is, a repeated position) move nothing.
+        let run: Vec<MotionBlock> = program.blocks[first..=last]
+            .iter()
+            .filter(|b| b.length() > 1e-12)
+            .copied()
+            .collect();
+        Self::from_blocks(&run, params).map_err(|e| match e {
+            TrajectoryError::InvalidPath { message } => TrajectoryError::InvalidPath {
+                message: format!("{}:{message}", program.file),
+            },
+            other => other,
+        })
     }
 
     /// Builds a path from a polyline of points given in the PROGRAM frame (m), e.g. from a job file.
@@ -212,7 +241,8 @@ impl Path {
         Self::from_polyline(&[start, end], params)
     }
 
-    /// Builds a path from a chain of feed blocks (each starting where the previous one ends).
+    /// Builds a path from a chain of blocks (each starting where the previous one ends), feed moves and
+    /// rapids; errors name the block's line as `line: message`.
     pub fn from_blocks(blocks: &[MotionBlock], params: &PathParameters) -> Result<Self> {
         if !(params.node_spacing.is_finite() && params.node_spacing > 0.0) {
             return Err(invalid(
@@ -229,24 +259,21 @@ impl Path {
         let rot = iso.rotation;
         let mut positions: Vec<Vector3<f64>> = Vec::new();
         let mut tangents: Vec<Vector3<f64>> = Vec::new();
+        let mut tangents_out: Vec<Vector3<f64>> = Vec::new();
+        let mut corner_nodes: Vec<usize> = Vec::new();
         let mut scales: Vec<f64> = Vec::new();
         let mut block_first_node: Vec<usize> = Vec::new();
         for (k, b) in blocks.iter().enumerate() {
-            if !b.is_feed() {
-                return Err(TrajectoryError::InvalidPath {
-                    message: format!("line {}: rapid G0 inside a machining path", b.line),
-                });
-            }
             let len = b.length();
             if !(len.is_finite() && len > 1e-12) {
                 return Err(TrajectoryError::InvalidPath {
-                    message: format!("line {}: degenerate block of length {len} m", b.line),
+                    message: format!("{}: degenerate block of length {len} m", b.line),
                 });
             }
             if k > 0 && (b.start - blocks[k - 1].end).norm() > 1e-9 {
                 return Err(TrajectoryError::InvalidPath {
                     message: format!(
-                        "line {}: block does not start where the previous one ends",
+                        "{}: block does not start where the previous one ends",
                         b.line
                     ),
                 });
@@ -266,24 +293,28 @@ impl Path {
             block_first_node.push(positions.len() - usize::from(k > 0));
             let t_in = b.derivative_at(0.0).normalize();
             if k > 0 {
-                // Junction node: bisector of incoming and outgoing tangents.
                 let last = tangents.len() - 1;
                 let t_prev = tangents[last];
                 let t_in_world = rot * t_in;
-                if t_prev.dot(&t_in_world) < -0.99 {
-                    return Err(TrajectoryError::InvalidPath {
-                        message: format!(
-                            "line {}: the path reverses its direction at the block start",
-                            b.line
-                        ),
-                    });
+                let stop =
+                    !b.is_feed() || !blocks[k - 1].is_feed() || t_prev.dot(&t_in_world) < -0.99;
+                if stop {
+                    // Corner node: the path stops here and keeps both tangents (exact corner).
+                    tangents_out[last] = t_in_world;
+                    corner_nodes.push(last);
+                } else {
+                    // Junction node: bisector of incoming and outgoing tangents.
+                    let t = (t_prev + t_in_world).normalize();
+                    tangents[last] = t;
+                    tangents_out[last] = t;
                 }
-                tangents[last] = (t_prev + t_in_world).normalize();
             }
             for i in first_w..=n {
                 let w = i as f64 / n as f64;
                 positions.push((iso * nalgebra::Point3::from(b.point_at(w))).coords);
-                tangents.push(rot * b.derivative_at(w).normalize());
+                let t = rot * b.derivative_at(w).normalize();
+                tangents.push(t);
+                tangents_out.push(t);
             }
             for i in 0..n {
                 let w0 = i as f64 / n as f64;
@@ -306,6 +337,8 @@ impl Path {
             params: *params,
             nominal_positions: positions,
             tangents,
+            tangents_out,
+            stops: Vec::new(),
             displacements: vec![Vector3::zeros(); count],
             displacement_slopes: vec![Vector3::zeros(); count],
             nominal_orientations: vec![orientation; count],
@@ -320,7 +353,7 @@ impl Path {
             let nominal = Hermite {
                 p0: path.nominal_positions[j],
                 p1: path.nominal_positions[j + 1],
-                m0: path.tangents[j] * *a,
+                m0: path.tangents_out[j] * *a,
                 m1: path.tangents[j + 1] * *a,
             };
             let table = nominal.table();
@@ -345,8 +378,10 @@ impl Path {
                 s_start: path.node_s[n0],
                 s_end: path.node_s[n1],
                 feed: b.feed,
+                rapid: !b.is_feed(),
             });
         }
+        path.stops = corner_nodes.iter().map(|&i| path.node_s[i]).collect();
         Ok(path)
     }
 
@@ -378,6 +413,43 @@ impl Path {
     /// Source blocks and their abscissa ranges.
     pub fn block_spans(&self) -> &[BlockSpan] {
         &self.spans
+    }
+
+    /// Abscissae (m) of the corner nodes where the path stops (a junction touching a rapid, a reversal),
+    /// increasing; empty for a path of feed moves without reversal.
+    pub fn stops(&self) -> &[f64] {
+        &self.stops
+    }
+
+    /// The machining passes: s-ranges `(s_start, s_end)` (m) of the maximal runs of consecutive feed blocks,
+    /// with the index range of their blocks in [`Path::block_spans`], in order.
+    pub fn feed_runs(&self) -> Vec<FeedRun> {
+        let mut out: Vec<FeedRun> = Vec::new();
+        for (k, b) in self.spans.iter().enumerate() {
+            if b.rapid {
+                continue;
+            }
+            match out.last_mut() {
+                Some(r) if r.last_block + 1 == k => {
+                    r.last_block = k;
+                    r.s_end = b.s_end;
+                }
+                _ => out.push(FeedRun {
+                    s_start: b.s_start,
+                    s_end: b.s_end,
+                    first_block: k,
+                    last_block: k,
+                }),
+            }
+        }
+        out
+    }
+
+    /// Whether abscissa s lies on a rapid block (block ends belong to the feed side).
+    pub fn is_rapid_at(&self, s: f64) -> bool {
+        self.spans
+            .iter()
+            .any(|b| b.rapid && s > b.s_start && s < b.s_end)
     }
 
     /// Dominant programmed feed (m/s): the F value that covers the largest part of the path length (ties: the
@@ -558,7 +630,7 @@ impl Path {
         let edited = Hermite {
             p0: self.nominal_positions[j] + self.displacements[j],
             p1: self.nominal_positions[j + 1] + self.displacements[j + 1],
-            m0: (self.tangents[j] + self.displacement_slopes[j]) * a,
+            m0: (self.tangents_out[j] + self.displacement_slopes[j]) * a,
             m1: (self.tangents[j + 1] + self.displacement_slopes[j + 1]) * a,
         };
         let rel = self.orientations[j].inverse() * self.orientations[j + 1];

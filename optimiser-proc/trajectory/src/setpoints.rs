@@ -158,22 +158,38 @@ impl Trajectory {
         Ok(Self { path, profile })
     }
 
-    /// Machining path of a program with its programmed feeds: one base level per run of blocks with the same
-    /// F ([`SpeedProfile::from_feed_spans`]; a single F gives [`SpeedProfile::new`]).
+    /// The path of a whole program ([`Path::from_program`]) with its programmed feeds: one base level per run
+    /// of blocks with the same F, the rapids at `limits.v_max`, at rest at every stop of the path
+    /// ([`SpeedProfile::from_feed_spans_with_stops`]; a single F without stops gives [`SpeedProfile::new`]).
     pub fn from_program(
         program: &Program,
         path_params: &PathParameters,
         limits: ProfileLimits,
     ) -> Result<Self> {
+        Self::from_program_with_rapids(program, path_params, limits, limits.v_max)
+    }
+
+    /// [`Trajectory::from_program`] with the rapids at `rapid_speed` (m/s, in (0, v_max]).
+    pub fn from_program_with_rapids(
+        program: &Program,
+        path_params: &PathParameters,
+        limits: ProfileLimits,
+        rapid_speed: f64,
+    ) -> Result<Self> {
         let path = Path::from_program(program, path_params)?;
         let mut spans = Vec::with_capacity(path.block_spans().len());
         for b in path.block_spans() {
-            let feed = b.feed.ok_or_else(|| TrajectoryError::InvalidPath {
-                message: format!("line {}: block without a feed", b.line),
-            })?;
+            let feed = if b.rapid {
+                rapid_speed
+            } else {
+                b.feed.ok_or_else(|| TrajectoryError::InvalidPath {
+                    message: format!("{}:{}: feed move without a feed", program.file, b.line),
+                })?
+            };
             spans.push((b.s_end, feed));
         }
-        let profile = SpeedProfile::from_feed_spans(path.length(), &spans, limits)?;
+        let profile =
+            SpeedProfile::from_feed_spans_with_stops(path.length(), &spans, path.stops(), limits)?;
         Ok(Self { path, profile })
     }
 

@@ -170,12 +170,18 @@ fn corner_is_rounded_c1_and_keeps_the_corner_node() {
     }
     eprintln!("90° corner, 1 mm sections: max deviation from the polyline {dev:.3e} m, tangent jumps {j1:.3e} (h=1e-6) {j2:.3e} (h=1e-7)");
     assert!(dev > 1e-6 && dev < 0.25e-3, "corner deviation {dev}");
-    // A near reversal is rejected.
+    // A near reversal is a stop: a corner node, both legs exact.
     let back = [pts[0], pts[1], Vector3::new(0.0, 1e-5, 0.0)];
-    assert!(matches!(
-        Path::from_polyline(&back, &PathParameters::default()),
-        Err(TrajectoryError::InvalidPath { .. })
-    ));
+    let rev = Path::from_polyline(&back, &PathParameters::default()).unwrap();
+    assert_eq!(rev.stops().len(), 1);
+    assert_eq!(rev.stops()[0], rev.node_abscissae()[10]);
+    for k in 0..=400 {
+        let s = rev.length() * k as f64 / 400.0;
+        let p = rev.position(s);
+        let on_first = p.y.abs() < 1e-15 && p.x >= -1e-15 && p.x <= 0.010 + 1e-15;
+        let d2 = (p - back[1]).cross(&(back[2] - back[1]).normalize()).norm();
+        assert!(on_first || d2 < 1e-15, "s = {s}: {p:?} off both legs");
+    }
 }
 
 #[test]
@@ -211,18 +217,48 @@ fn world_from_program_and_vertical_tool() {
 }
 
 #[test]
-fn rapids_around_the_pass_are_dropped_inside_are_rejected() {
+fn rapids_around_the_program_are_dropped_between_passes_kept_with_exact_stops() {
     let text = "G0 X0 Y0 Z5\nG0 Z0\nG1 X10 F600\nG1 X20\nG0 Z5\n";
     let path = program_path(text, &PathParameters::default());
     assert!((path.length() - 0.020).abs() < 1e-15);
+    assert!(path.stops().is_empty());
     let two = "G0 X0 Y0\nG1 X10 F600\nG0 Z5\nG0 X20\nG0 Z0\nG1 X35\n";
     let prog = parse_str(two, "two.nc", &ParseOptions::default()).unwrap();
-    match Path::from_program(&prog, &PathParameters::default()) {
-        Err(TrajectoryError::InvalidPath { message }) => {
-            assert!(message.contains("two.nc:3"), "{message}")
-        }
-        other => panic!("expected InvalidPath, got {other:?}"),
+    let path = Path::from_program(&prog, &PathParameters::default()).unwrap();
+    // 10 + 5 + 10 + 5 + 15 mm; the two feed moves are two runs, the rapids between them are kept.
+    assert!((path.length() - 0.045).abs() < 1e-14, "{}", path.length());
+    let runs = path.feed_runs();
+    assert_eq!(runs.len(), 2);
+    assert!((runs[0].s_end - 0.010).abs() < 1e-15 && (runs[1].s_start - 0.030).abs() < 1e-14);
+    let rapid: Vec<bool> = path.block_spans().iter().map(|b| b.rapid).collect();
+    assert_eq!(rapid, [false, true, true, true, false]);
+    assert!(path.is_rapid_at(0.015) && !path.is_rapid_at(0.005) && !path.is_rapid_at(0.040));
+    // A stop at every junction touching a rapid, each an exact corner: the path stays on the programmed
+    // segments everywhere.
+    assert_eq!(path.stops().len(), 4);
+    let corners = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(0.010, 0.0, 0.0),
+        Vector3::new(0.010, 0.0, 0.005),
+        Vector3::new(0.020, 0.0, 0.005),
+        Vector3::new(0.020, 0.0, 0.0),
+        Vector3::new(0.035, 0.0, 0.0),
+    ];
+    let dist = |p: Vector3<f64>| {
+        corners
+            .windows(2)
+            .map(|w| {
+                let d = w[1] - w[0];
+                let u = ((p - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+                (p - w[0] - d * u).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    for k in 0..=4500 {
+        let s = path.length() * k as f64 / 4500.0;
+        assert!(dist(path.position(s)) < 1e-15, "s = {s}");
     }
+    // Each pass on its own is still a path.
     let passes = prog.passes();
     assert_eq!(passes.len(), 2);
     let second = Path::from_blocks(passes[1], &PathParameters::default()).unwrap();

@@ -41,36 +41,8 @@ impl SpeedProfile {
                 message: format!("must be in (0, v_max = {}] m/s, got {feed}", limits.v_max),
             });
         }
-        let d = blend(0.0, feed, &limits).distance;
-        let plateau = if 2.0 * d <= length {
-            feed
-        } else {
-            // 2 D(0, v) = L. Without constant-acceleration phase D = v^{3/2} / √j; with it
-            // D = v (v/a + a/j) / 2, i.e. v² + v a²/j − a L = 0.
-            let (a, j) = (limits.a_max, limits.j_max);
-            let v = (0.5 * length * j.sqrt()).powf(2.0 / 3.0);
-            if v * j <= a * a {
-                v
-            } else {
-                0.5 * (-a * a / j + (a.powi(4) / (j * j) + 4.0 * a * length).sqrt())
-            }
-            .min(feed)
-        };
-        let d = blend(0.0, plateau, &limits).distance;
-        let transitions = vec![
-            Transition {
-                s_start: 0.0,
-                s_end: d,
-                v_from: 0.0,
-                v_to: plateau,
-            },
-            Transition {
-                s_start: (length - d).max(d),
-                s_end: length,
-                v_from: plateau,
-                v_to: 0.0,
-            },
-        ];
+        let (plateau, transitions) = single_level(0.0, length, feed, &limits);
+        let transitions = transitions.to_vec();
         let mut p = Self {
             limits,
             length,
@@ -97,6 +69,20 @@ impl SpeedProfile {
     pub fn from_feed_spans(
         length: f64,
         spans: &[(f64, f64)],
+        limits: ProfileLimits,
+    ) -> Result<Self> {
+        Self::from_feed_spans_with_stops(length, spans, &[], limits)
+    }
+
+    /// [`SpeedProfile::from_feed_spans`] with STOPS: the profile comes to rest at every abscissa of `stops`
+    /// (m, increasing, inside (0, length)) and starts again from rest, as a controller does at an exact stop
+    /// (the end of a rapid, a corner node of the path). Between two stops (a "run") the spans behave as in
+    /// [`SpeedProfile::from_feed_spans`]; a run of one level too short to reach it lowers its plateau as
+    /// [`SpeedProfile::new`] does; a run of several levels too short for its blends is an error.
+    pub fn from_feed_spans_with_stops(
+        length: f64,
+        spans: &[(f64, f64)],
+        stops: &[f64],
         limits: ProfileLimits,
     ) -> Result<Self> {
         limits.validate()?;
@@ -132,39 +118,51 @@ impl SpeedProfile {
                 "spans end at {last_end} m, the path is {length} m long"
             )));
         }
-        if merged.len() == 1 {
-            return Self::new(length, merged[0].1, limits);
-        }
         if let Some(last) = merged.last_mut() {
             last.0 = length;
         }
-        let mut transitions = Vec::with_capacity(merged.len() + 1);
-        let f0 = merged[0].1;
-        transitions.push(Transition {
-            s_start: 0.0,
-            s_end: blend_distance(0.0, f0, &limits),
-            v_from: 0.0,
-            v_to: f0,
-        });
-        for w in merged.windows(2) {
-            let ((b, fa), (_, fb)) = (w[0], w[1]);
-            let d = blend_distance(fa, fb, &limits);
-            let (s0, s1) = if fb < fa { (b - d, b) } else { (b, b + d) };
-            transitions.push(Transition {
-                s_start: s0,
-                s_end: s1,
-                v_from: fa,
-                v_to: fb,
-            });
+        let mut bounds = Vec::with_capacity(stops.len() + 2);
+        bounds.push(0.0);
+        for &s in stops {
+            let prev = bounds[bounds.len() - 1];
+            if !(s.is_finite() && s > prev && s < length) {
+                return Err(TrajectoryError::InvalidParameter {
+                    name: "stops",
+                    message: format!("stop at {s} m not in ({prev}, {length}) m"),
+                });
+            }
+            bounds.push(s);
         }
-        let fl = merged[merged.len() - 1].1;
-        let d = blend_distance(fl, 0.0, &limits);
-        transitions.push(Transition {
-            s_start: length - d,
-            s_end: length,
-            v_from: fl,
-            v_to: 0.0,
-        });
+        bounds.push(length);
+        if bounds.len() == 2 && merged.len() == 1 {
+            return Self::new(length, merged[0].1, limits);
+        }
+        let mut transitions = Vec::with_capacity(merged.len() + 2 * bounds.len());
+        let mut levels: Vec<(f64, f64)> = Vec::with_capacity(merged.len() + bounds.len());
+        let mut plateau = 0.0;
+        for w in bounds.windows(2) {
+            let (r0, r1) = (w[0], w[1]);
+            // The levels of this run: the merged spans ending after r0, clipped at r1.
+            let mut run: Vec<(f64, f64)> = Vec::new();
+            for &(e, f) in merged.iter().filter(|(e, _)| *e > r0) {
+                run.push((e.min(r1), f));
+                if e >= r1 {
+                    break;
+                }
+            }
+            if let Some(last) = run.last_mut() {
+                last.0 = r1;
+            }
+            if run.len() == 1 {
+                let (p, tr) = single_level(r0, r1, run[0].1, &limits);
+                plateau = f64::max(plateau, p);
+                transitions.extend(tr);
+            } else {
+                run_transitions(r0, r1, &run, &limits, &mut transitions);
+                plateau = run.iter().map(|m| m.1).fold(plateau, f64::max);
+            }
+            levels.extend(run);
+        }
         for w in transitions.windows(2) {
             if w[1].s_start < w[0].s_end - S_TOL || w[1].s_start < -S_TOL {
                 return Err(bad(format!(
@@ -179,8 +177,8 @@ impl SpeedProfile {
             limits,
             length,
             feed: top,
-            plateau: top,
-            base_levels: merged,
+            plateau,
+            base_levels: levels,
             base_transitions: transitions.clone(),
             overlays: Vec::new(),
             transitions,
@@ -314,4 +312,81 @@ impl SpeedProfile {
     pub fn speed_at(&self, s: f64) -> f64 {
         self.eval(self.time_at(s)).s_dot
     }
+}
+
+/// Rest → `feed` → rest on [r0, r1] (m): the plateau reached (the feed, or lower when the run is too short for
+/// both blends: 2 D(0, v) = r1 − r0) and the two blends.
+fn single_level(r0: f64, r1: f64, feed: f64, limits: &ProfileLimits) -> (f64, [Transition; 2]) {
+    let length = r1 - r0;
+    let d = blend(0.0, feed, limits).distance;
+    let plateau = if 2.0 * d <= length {
+        feed
+    } else {
+        // 2 D(0, v) = L. Without constant-acceleration phase D = v^{3/2} / √j; with it
+        // D = v (v/a + a/j) / 2, i.e. v² + v a²/j − a L = 0.
+        let (a, j) = (limits.a_max, limits.j_max);
+        let v = (0.5 * length * j.sqrt()).powf(2.0 / 3.0);
+        if v * j <= a * a {
+            v
+        } else {
+            0.5 * (-a * a / j + (a.powi(4) / (j * j) + 4.0 * a * length).sqrt())
+        }
+        .min(feed)
+    };
+    let d = blend(0.0, plateau, limits).distance;
+    (
+        plateau,
+        [
+            Transition {
+                s_start: r0,
+                s_end: r0 + d,
+                v_from: 0.0,
+                v_to: plateau,
+            },
+            Transition {
+                s_start: (r1 - d).max(r0 + d),
+                s_end: r1,
+                v_from: plateau,
+                v_to: 0.0,
+            },
+        ],
+    )
+}
+
+/// Rest → the levels of `run` → rest on [r0, r1] (m), `run[k] = (s_end_k, feed_k)` with the last s_end = r1:
+/// the start and stop blends and one blend per level change, placed as in
+/// [`SpeedProfile::from_feed_spans`]; appended to `out` (overlaps are checked by the caller).
+fn run_transitions(
+    r0: f64,
+    r1: f64,
+    run: &[(f64, f64)],
+    limits: &ProfileLimits,
+    out: &mut Vec<Transition>,
+) {
+    let f0 = run[0].1;
+    out.push(Transition {
+        s_start: r0,
+        s_end: r0 + blend_distance(0.0, f0, limits),
+        v_from: 0.0,
+        v_to: f0,
+    });
+    for w in run.windows(2) {
+        let ((b, fa), (_, fb)) = (w[0], w[1]);
+        let d = blend_distance(fa, fb, limits);
+        let (s0, s1) = if fb < fa { (b - d, b) } else { (b, b + d) };
+        out.push(Transition {
+            s_start: s0,
+            s_end: s1,
+            v_from: fa,
+            v_to: fb,
+        });
+    }
+    let fl = run[run.len() - 1].1;
+    let d = blend_distance(fl, 0.0, limits);
+    out.push(Transition {
+        s_start: r1 - d,
+        s_end: r1,
+        v_from: fl,
+        v_to: 0.0,
+    });
 }

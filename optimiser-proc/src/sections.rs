@@ -1,0 +1,225 @@
+//! Cutting sections of a whole program: where the error indices (paper Eqs. 6–7), the path compensation and the
+//! troubled areas of the feedrate stage are taken — where the tool machines, never over the air moves.
+//!
+//! A program is one path from its first feed move to its last one, rapids included
+//! ([`trajectory::Path::feed_runs`]: the maximal runs of feed blocks, the machining passes). Each pass gives at
+//! most one [`CutSection`]:
+//! - its `run` is the pass's s-range (the samples the section's cutting interval and cord error are taken on);
+//! - its `stations` range (Eq. 7) is the pass clipped to the nominal engagement that the cutter reported
+//!   ([s_in, s_out] of the nominal tool meeting the stock, common to every run of the job so that the gains of
+//!   Table 2 compare the same stations); without a report, the pass's own cutting interval in each run;
+//! - in a program of several passes, the stations are further narrowed to the s-range where the INITIAL run
+//!   actually cut inside the pass (its first and last in-cut samples): the nominal engagement is taken against
+//!   the initial stock, while the dexel stock of the simulation carries over from pass to pass, so a pass over
+//!   material that an earlier pass removed is in the air. A pass where the initial run never cut is no section
+//!   (it is listed as an air pass in the summary). The narrowing is fixed once, from the initial run.
+//!
+//! A single-pass job (the paper's case) has one section: its stations are the nominal engagement exactly, as
+//! before sections existed.
+//!
+//! The indices of a set of sections ([`section_metrics`]): per section, the cord error on the section's own
+//! cutting interval (first to last in-cut sample inside the pass) and the stations of its range; for the whole
+//! program, the cord error is the largest of the sections', the accumulated error the sum over all their
+//! stations, the RMS, share below the threshold and histogram over all their stations together.
+
+use serde::{Deserialize, Serialize};
+use trajectory::Path;
+
+use crate::metrics::{
+    cord_error, cutting_interval, station_errors_in, ErrorSample, Histogram, MetricsError,
+    MetricsParams, StageMetrics, StationErrors,
+};
+
+/// One machining pass with material to cut.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CutSection {
+    /// s-range of the pass (m).
+    pub run: (f64, f64),
+    /// s-range of the stations of Eq. 7 (m); `None` = each run's own cutting interval inside the pass.
+    pub stations: Option<(f64, f64)>,
+    /// Program lines of the pass's first and last blocks (1-based; the point index for a straight job).
+    pub lines: (usize, usize),
+}
+
+/// The passes of `path` as sections, before any run: each pass clipped to `engagement` (the cutter's nominal
+/// [s_in, s_out], m) when given; passes outside the engagement are left out. The lines are the program lines of
+/// the pass's blocks.
+pub fn nominal_sections(path: &Path, engagement: Option<(f64, f64)>) -> Vec<CutSection> {
+    let spans = path.block_spans();
+    path.feed_runs()
+        .iter()
+        .filter_map(|r| {
+            let lines = (spans[r.first_block].line, spans[r.last_block].line);
+            let stations = match engagement {
+                Some((a, b)) => {
+                    let (lo, hi) = (a.max(r.s_start), b.min(r.s_end));
+                    if lo > hi {
+                        return None;
+                    }
+                    Some((lo, hi))
+                }
+                None => None,
+            };
+            Some(CutSection {
+                run: (r.s_start, r.s_end),
+                stations,
+                lines,
+            })
+        })
+        .collect()
+}
+
+/// The samples of `samples` whose s lies in [a, b] (m): a contiguous slice, s never decreasing along a run.
+fn slice_in(samples: &[ErrorSample], (a, b): (f64, f64)) -> &[ErrorSample] {
+    let i = samples.partition_point(|x| x.s < a);
+    let j = samples.partition_point(|x| x.s <= b);
+    &samples[i..j.max(i)]
+}
+
+/// Narrow the sections of a program of several passes to where the initial run cut (module doc); a single
+/// section is returned as is. Gives the kept sections and the passes without any in-cut sample (air passes).
+pub fn narrow_to_cut(
+    sections: &[CutSection],
+    initial: &[ErrorSample],
+) -> (Vec<CutSection>, Vec<CutSection>) {
+    if sections.len() < 2 {
+        return (sections.to_vec(), Vec::new());
+    }
+    let (mut kept, mut air) = (Vec::new(), Vec::new());
+    for sec in sections {
+        let part = slice_in(initial, sec.run);
+        match cutting_interval(part) {
+            Some((a, b)) => {
+                let (ca, cb) = (part[a].s, part[b].s);
+                let stations = match sec.stations {
+                    Some((lo, hi)) => (lo.max(ca), hi.min(cb)),
+                    None => (ca, cb),
+                };
+                if stations.0 < stations.1 {
+                    kept.push(CutSection {
+                        stations: Some(stations),
+                        ..*sec
+                    });
+                } else {
+                    air.push(*sec);
+                }
+            }
+            None => air.push(*sec),
+        }
+    }
+    (kept, air)
+}
+
+/// The indices of one section in a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SectionMetrics {
+    /// Program lines of the pass (first, last).
+    pub lines: [usize; 2],
+    /// s-range of the stations (mm).
+    pub s_mm: [f64; 2],
+    /// Cord error on the section's cutting interval (µm).
+    pub cord_error_um: f64,
+    /// Accumulated error over the section's stations (mm²).
+    pub accumulated_error_mm2: f64,
+    /// Number of stations.
+    pub stations: usize,
+}
+
+/// The whole-program [`StageMetrics`] of a run over `sections` (module doc), with each section's figures.
+/// `sections = None`: the run's own cutting interval, as [`crate::metrics::stage_metrics`].
+pub fn section_metrics(
+    samples: &[ErrorSample],
+    cycle_time_s: f64,
+    params: &MetricsParams,
+    sections: Option<&[CutSection]>,
+) -> Result<StageMetrics, MetricsError> {
+    let Some(sections) = sections.filter(|s| !s.is_empty()) else {
+        return crate::metrics::stage_metrics(samples, cycle_time_s, params);
+    };
+    if let [one] = sections {
+        // One pass: the pass is the whole path; its stations as the common range.
+        if slice_in(samples, one.run).len() == samples.len() {
+            let mut m =
+                crate::metrics::stage_metrics_in(samples, cycle_time_s, params, one.stations)?;
+            m.sections = vec![SectionMetrics {
+                lines: [one.lines.0, one.lines.1],
+                s_mm: station_range_mm(samples, one, params)?,
+                cord_error_um: m.cord_error_um,
+                accumulated_error_mm2: m.accumulated_error_mm2,
+                stations: m.stations,
+            }];
+            return Ok(m);
+        }
+    }
+    params.validate()?;
+    let mut all = StationErrors {
+        spacing_m: params.station_spacing_m,
+        s_m: Vec::new(),
+        error_m: Vec::new(),
+    };
+    let mut per = Vec::with_capacity(sections.len());
+    let mut cord: f64 = 0.0;
+    let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for sec in sections {
+        let part = slice_in(samples, sec.run);
+        let Some((a, b)) = cutting_interval(part) else {
+            // The pass did not cut in this run: its stations are still the error of the path there.
+            let st = station_errors_in(
+                part,
+                params.station_spacing_m,
+                sec.stations.or(Some(sec.run)),
+            )?;
+            per.push(SectionMetrics {
+                lines: [sec.lines.0, sec.lines.1],
+                s_mm: [st.s_m[0] * 1e3, st.s_m[st.len() - 1] * 1e3],
+                cord_error_um: 0.0,
+                accumulated_error_mm2: st.accumulated_m2() * 1e6,
+                stations: st.len(),
+            });
+            all.s_m.extend(st.s_m);
+            all.error_m.extend(st.error_m);
+            continue;
+        };
+        let c = cord_error(part)?.error_m;
+        cord = cord.max(c);
+        t0 = t0.min(part[a].t);
+        t1 = t1.max(part[b].t);
+        let st = station_errors_in(part, params.station_spacing_m, sec.stations)?;
+        per.push(SectionMetrics {
+            lines: [sec.lines.0, sec.lines.1],
+            s_mm: [st.s_m[0] * 1e3, st.s_m[st.len() - 1] * 1e3],
+            cord_error_um: c * 1e6,
+            accumulated_error_mm2: st.accumulated_m2() * 1e6,
+            stations: st.len(),
+        });
+        all.s_m.extend(st.s_m);
+        all.error_m.extend(st.error_m);
+    }
+    if !t0.is_finite() {
+        return Err(MetricsError::NoCuttingInterval);
+    }
+    let histogram = Histogram::from_values(&all.error_m, params.histogram_bin_m)?;
+    Ok(StageMetrics {
+        cord_error_um: cord * 1e6,
+        accumulated_error_mm2: all.accumulated_m2() * 1e6,
+        rms_error_um: all.rms_m() * 1e6,
+        share_below_threshold: all.share_below(params.threshold_m),
+        cycle_time_s,
+        histogram,
+        stations: all.len(),
+        t_cut_start_s: t0,
+        t_cut_end_s: t1,
+        gains: None,
+        sections: per,
+    })
+}
+
+/// The s-range (mm) of the stations of a single section.
+fn station_range_mm(
+    samples: &[ErrorSample],
+    sec: &CutSection,
+    params: &MetricsParams,
+) -> Result<[f64; 2], MetricsError> {
+    let st = station_errors_in(samples, params.station_spacing_m, sec.stations)?;
+    Ok([st.s_m[0] * 1e3, st.s_m[st.len() - 1] * 1e3])
+}
