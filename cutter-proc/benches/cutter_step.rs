@@ -62,6 +62,8 @@ impl Path {
             pose: Isometry3::from_parts(Translation3::from(tip), self.rot),
             linear_velocity: Vector3::new(self.vf, 0.0, 0.0),
             angular_velocity: Vector3::zeros(),
+            tool: 0,
+            spindle_speed: None,
         };
         (st, i == 0)
     }

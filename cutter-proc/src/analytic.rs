@@ -178,6 +178,19 @@ impl CutterEngine for AnalyticEngine {
         let tip = state.pose.translation.vector;
         let axis = rot * Vector3::z();
         let omega = m.spindle_speed();
+        if state
+            .spindle_speed
+            .is_some_and(|w| (w - omega).abs() > 1e-9 * omega)
+        {
+            return Err(CutterError::InvalidInput {
+                time: state.time,
+                reason: format!(
+                    "the analytic engine cuts at the job's spindle speed ({omega} rad/s); this step asks for \
+                     {:?} rad/s: use the dexel engine",
+                    state.spindle_speed
+                ),
+            });
+        }
         let spindle_angle = omega * state.time;
         let ns = m.n_slices();
         let dz = m.slice_thickness();

@@ -3,6 +3,7 @@
 //! refuses, with an error located at the job key and line (exit code 2), a job
 //! - whose tool never meets the stock (at `path.program`, else `path.start_mm`);
 //! - whose cut is deeper than the flute length (`tool.flute_length_mm`: the stock reaches the shank);
+//! - whose program runs a feed move with the spindle stopped or counter-clockwise (M4), at its program line;
 //! - whose cut is deeper than the band the cutter slices (`cutting.sliced_height_mm`, or its default
 //!   [`crate::setup::default_sliced_height`]): the material above the band would make no force.
 //!
@@ -14,7 +15,9 @@ use job::{Job, JobError, JobSource};
 use trajectory::Trajectory;
 
 use crate::engagement::{find, Engagement};
-use crate::setup::sliced_height;
+use crate::error::{CutterError, MeshError};
+use crate::setup::{job_stock, sliced_height};
+use crate::stock::StockBox;
 
 /// What the check of a job found.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,13 +31,76 @@ pub struct JobCheck {
 /// Check `job` (read from `src`) before any simulation (see the module doc).
 pub fn check_job(job: &Job, src: &JobSource) -> Result<JobCheck, JobError> {
     let traj = job.trajectory(src)?;
-    check_stock(job, src, &traj)
+    check_spindle(job, &traj)?;
+    let stock = job_stock(job).map_err(|e| stock_error(src, job, e))?;
+    check_stock(job, src, &traj, &stock.bounds)
+}
+
+/// A stock that cannot be read as a job error: a located STL syntax error at the STL's line, any other mesh
+/// fault (open edge, inside out, truncated file…) at `stock.stl`.
+fn stock_error(src: &JobSource, job: &Job, e: CutterError) -> JobError {
+    match e {
+        CutterError::Mesh(m) => match *m {
+            MeshError::Ascii {
+                name,
+                line,
+                token,
+                expected,
+            } => JobError::Parse {
+                file: name,
+                line,
+                message: format!("expected {expected}, found `{token}`"),
+            },
+            other => JobError::invalid(
+                src,
+                "stock.stl",
+                format!("{:?}", job.stock.stl.as_deref().unwrap_or("")),
+                format!("a closed, consistently oriented triangle mesh: {other}"),
+            ),
+        },
+        other => JobError::invalid(src, "stock", "(stock)", other.to_string()),
+    }
+}
+
+/// The spindle of every feed move the cutter simulates: clockwise (M3), or unprogrammed (the job's speed). A
+/// feed move with the spindle stopped (before M3, after M5) or counter-clockwise (M4: the tools are
+/// right-hand cutters, simulated turning clockwise only) is refused at its program line.
+fn check_spindle(job: &Job, traj: &Trajectory) -> Result<(), JobError> {
+    use trajectory::Spindle;
+    let Some(program) = &job.program else {
+        return Ok(());
+    };
+    let spans = traj.path.block_spans();
+    if spans.iter().all(|b| b.spindle == Spindle::Off) {
+        return Ok(());
+    }
+    for b in spans.iter().filter(|b| !b.rapid) {
+        let why = match b.spindle {
+            Spindle::Cw => continue,
+            Spindle::Off => "with the spindle stopped (before M3 or after M5): the tool would crash into the stock",
+            Spindle::Ccw => {
+                "with the spindle counter-clockwise (M4): the simulated tools are right-hand cutters turning \
+                 clockwise (M3)"
+            }
+        };
+        return Err(JobError::Parse {
+            file: program.file.clone(),
+            line: b.line,
+            message: format!("feed move {why}"),
+        });
+    }
+    Ok(())
 }
 
 /// The engagement of `job` along `traj` as a job check: the errors of the module doc ([`JobError::Invalid`]).
-fn check_stock(job: &Job, src: &JobSource, traj: &Trajectory) -> Result<JobCheck, JobError> {
+fn check_stock(
+    job: &Job,
+    src: &JobSource,
+    traj: &Trajectory,
+    stock: &StockBox,
+) -> Result<JobCheck, JobError> {
     let mm = |v: f64| v * 1e3;
-    let Some(found) = find(job, traj) else {
+    let Some(found) = find(job, stock, traj) else {
         let key = job.path_key(true);
         let (lo, hi) = traj.path.bounding_box();
         return Err(JobError::invalid(
@@ -45,8 +111,8 @@ fn check_stock(job: &Job, src: &JobSource, traj: &Trajectory) -> Result<JobCheck
                 "a path on which the D{} tool meets the stock box {:?}–{:?} mm (the path spans \
                  [{:.3}, {:.3}, {:.3}]–[{:.3}, {:.3}, {:.3}] mm)",
                 job.tool.diameter_mm,
-                job.stock.min_mm,
-                job.stock.max_mm,
+                stock.min.map(mm),
+                stock.max.map(mm),
                 mm(lo.x),
                 mm(lo.y),
                 mm(lo.z),
@@ -73,7 +139,7 @@ fn check_stock(job: &Job, src: &JobSource, traj: &Trajectory) -> Result<JobCheck
             ),
         ));
     }
-    let band = sliced_height(job);
+    let band = sliced_height(job, stock);
     if depth > band + tol {
         let value = match job.cutting.sliced_height_mm {
             Some(h) => format!("{h}"),

@@ -16,7 +16,9 @@
 //! world lies at the height u(x) = −(x − p)·a above the tip. The tool is the solid cylinder
 //! {p − a·u + r : u ≥ 0, r ⊥ a, |r| ≤ R} of the tool radius R = D/2, open upwards: the flutes and, beyond the
 //! flute length, a shank/holder of the same radius, so that stock reaching past the flutes is still seen (and
-//! refused by [`crate::checks`]). The stock is the box B = [min, max] of `stock` (initial stock, nothing removed).
+//! refused by [`crate::checks`]). The stock is the box B = [min, max] of `stock` (initial stock, nothing removed);
+//! for a mesh stock (`stock.stl`) its bounding box, so that [s_in, s_out] may start earlier and end later than
+//! where the tool meets the mesh itself (exact for a box-shaped mesh).
 //!
 //! Per abscissa, the slice of the tool at height u (a disk of radius R centred on c(u) = p − a·u, normal a)
 //! meets B iff g(u) ≤ R, where g(u) is the distance in the slice plane from c(u) to the convex polygon
@@ -37,6 +39,8 @@
 
 use job::Job;
 use nalgebra::Vector3;
+
+use crate::stock::StockBox;
 use trajectory::Trajectory;
 
 /// Where the nominal tool meets the initial stock along the path.
@@ -81,9 +85,9 @@ const EDGES: [(usize, usize); 12] = [
 ];
 
 impl StockTool {
-    fn new(job: &Job) -> Self {
-        let lo = Vector3::from(job.stock.min_mm) * 1e-3;
-        let hi = Vector3::from(job.stock.max_mm) * 1e-3;
+    fn new(job: &Job, stock: &StockBox) -> Self {
+        let lo = Vector3::from(stock.min);
+        let hi = Vector3::from(stock.max);
         let corners = std::array::from_fn(|i| {
             Vector3::new(
                 if i & 1 == 0 { lo.x } else { hi.x },
@@ -272,8 +276,8 @@ pub(crate) struct Found {
 }
 
 /// Sample the engagement (see the module doc); None when the tool never meets the stock.
-pub(crate) fn find(job: &Job, traj: &Trajectory) -> Option<Found> {
-    let st = StockTool::new(job);
+pub(crate) fn find(job: &Job, stock: &StockBox, traj: &Trajectory) -> Option<Found> {
+    let st = StockTool::new(job, stock);
     let path = &traj.path;
     let length = path.length();
     let top = |s: f64| {
@@ -343,5 +347,6 @@ pub(crate) fn find(job: &Job, traj: &Trajectory) -> Option<Found> {
 /// `Job::trajectory`), sampled in s at ≤ min(0.1 mm, R/10) with bisection-refined ends (see the module doc).
 /// None when the tool never meets the stock.
 pub fn nominal_engagement(job: &Job, traj: &Trajectory) -> Option<Engagement> {
-    find(job, traj).map(|f| f.engagement)
+    let stock = crate::setup::job_stock(job).ok()?;
+    find(job, &stock.bounds, traj).map(|f| f.engagement)
 }

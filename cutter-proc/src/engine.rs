@@ -21,6 +21,11 @@ pub struct ToolState {
     pub linear_velocity: Vector3<f64>,
     /// Actual angular velocity of the tool frame, spindle rotation excluded (rad/s, world).
     pub angular_velocity: Vector3<f64>,
+    /// Active tool: the program's T number (0: the job's `[tool]`, before any tool change).
+    pub tool: u32,
+    /// Spindle speed the program commands (rad/s, clockwise; `Some(0.0)` stopped); `None`: the engine's own
+    /// (the job's `cutting.spindle_speed_rpm`).
+    pub spindle_speed: Option<f64>,
 }
 
 /// What an engine returns for one step.

@@ -8,10 +8,10 @@
 //! * [`engine`]: the [`CutterEngine`] interface shared by every engine.
 //! * [`analytic`]: `AnalyticEngine`, h = f_z·sin φ against a box stock.
 //! * [`dexel`]: `DexelEngine`, tri-dexel workpiece, tooth-resolved removal, chip thickness read from the
-//!   dexels, STL export of the machined stock.
+//!   dexels, STL export of the machined stock, a stock given as a closed triangle mesh (STL import).
 //! * [`stock`]: the box stock of the job.
 //! * [`engagement`]: where the nominal tool meets the initial stock along the nominal path (pure geometry).
-//! * [`error`]: [`CutterError`], the library's one error type.
+//! * [`error`]: [`CutterError`], the library's one error type (carrying [`MeshError`] of a mesh stock).
 //!
 //! Job side (read the job through the `job` crate; no IPC):
 //! * [`setup`]: job → cutting case and engine ([`job::Engine`]), the sliced band height.
@@ -38,9 +38,9 @@ pub mod stock;
 pub mod tool;
 
 pub use analytic::AnalyticEngine;
-pub use dexel::{DexelEngine, DexelParameters};
+pub use dexel::{DexelEngine, DexelParameters, TriangleMesh};
 pub use engine::{CutResult, CutterEngine, EngineDiagnostics, ToolState};
-pub use error::CutterError;
+pub use error::{CutterError, MeshError};
 pub use mechanistic::{MechanisticModel, WrenchSum};
 pub use stock::StockBox;
 pub use tool::{paper_case, CutterCase, CuttingCoefficients, CuttingParameters, Tool};

@@ -31,6 +31,16 @@ pub fn tool_state(m: &TcpState) -> ToolState {
         pose: job::pose_from_wire(&m.position, &m.orientation),
         linear_velocity: Vector3::from(m.linear_velocity),
         angular_velocity: Vector3::from(m.angular_velocity),
+        tool: m.machine.tool,
+        spindle_speed: match m.machine.spindle() {
+            ipc_types::SpindleMode::JobDefault => None,
+            ipc_types::SpindleMode::Stopped => Some(0.0),
+            // A programmed direction without an S word: the job's speed.
+            _ if m.machine.spindle_speed == 0.0 => None,
+            ipc_types::SpindleMode::Clockwise => Some(m.machine.spindle_speed),
+            // Refused by the cutter's check of the job before any step (right-hand tools).
+            ipc_types::SpindleMode::CounterClockwise => Some(-m.machine.spindle_speed),
+        },
     }
 }
 

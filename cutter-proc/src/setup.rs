@@ -5,29 +5,68 @@
 use job::{mm3, Engine, Job};
 
 use crate::analytic::AnalyticEngine;
-use crate::dexel::{DexelEngine, DexelParameters};
+use crate::dexel::{DexelEngine, DexelParameters, TriangleMesh};
 use crate::engine::CutterEngine;
 use crate::error::CutterError;
+use crate::mechanistic::MechanisticModel;
 use crate::stock::StockBox;
 use crate::tool::{CuttingCoefficients, CuttingParameters, Tool};
 
-/// Tool, coefficients and cutting parameters of a job, with its stock box.
+/// The stock of a job: its bounding box (m, world) and, for `stock.stl`, the closed mesh placed in the world.
+#[derive(Debug, Clone)]
+pub struct JobStock {
+    /// The box stock, or the mesh's bounding box.
+    pub bounds: StockBox,
+    /// The mesh of a `stock.stl` job, checked closed.
+    pub mesh: Option<TriangleMesh>,
+}
+
+/// Read the job's stock: the box of `stock.min_mm` / `max_mm`, or the STL of `stock.stl` (mm) placed by
+/// `stock.stl_origin_mm` / `stl_rpy_deg` and checked closed ([`TriangleMesh::check_closed`]).
+pub fn job_stock(job: &Job) -> Result<JobStock, CutterError> {
+    match (&job.stock_stl, job.stock.min_mm, job.stock.max_mm) {
+        (Some(path), _, _) => {
+            let mesh = TriangleMesh::read_stl(path, 1e-3, &job.world_from_stl())?;
+            mesh.check_closed()?;
+            let (min, max) = mesh.bounds().ok_or_else(|| CutterError::InvalidParameter {
+                name: "stock.stl".into(),
+                value: path.display().to_string(),
+                reason: "the mesh has no triangle".into(),
+            })?;
+            Ok(JobStock {
+                bounds: StockBox::new(min, max)?,
+                mesh: Some(mesh),
+            })
+        }
+        (None, Some(lo), Some(hi)) => Ok(JobStock {
+            bounds: StockBox::new(mm3(lo), mm3(hi))?,
+            mesh: None,
+        }),
+        _ => Err(CutterError::InvalidParameter {
+            name: "stock".into(),
+            value: "(none)".into(),
+            reason: "a box (min_mm, max_mm) or a mesh (stl)".into(),
+        }),
+    }
+}
+
+/// Tool, coefficients and cutting parameters of a job, with its stock.
 pub fn case_from_job(
     job: &Job,
-) -> Result<(Tool, CuttingCoefficients, CuttingParameters, StockBox), CutterError> {
+) -> Result<(Tool, CuttingCoefficients, CuttingParameters, JobStock), CutterError> {
     let t = &job.tool;
     let tool = Tool::from_mm_deg(t.diameter_mm, &t.pitch_deg, t.helix_deg, t.flute_length_mm)?;
     let c = &job.cutting;
     let [ktc, krc, kac] = c.shear_coefficients_mpa;
     let [kte, kre, kae] = c.edge_coefficients_n_per_mm;
     let coefficients = CuttingCoefficients::from_mpa_n_per_mm(ktc, krc, kac, kte, kre, kae);
+    let stock = job_stock(job)?;
     let parameters = CuttingParameters {
         spindle_speed: job.spindle_speed(),
         axial_slices: c.axial_slices,
-        sliced_height: sliced_height(job),
+        sliced_height: sliced_height(job, &stock.bounds),
     };
     parameters.validate(&tool)?;
-    let stock = StockBox::new(mm3(job.stock.min_mm), mm3(job.stock.max_mm))?;
     Ok((tool, coefficients, parameters, stock))
 }
 
@@ -35,12 +74,32 @@ pub fn case_from_job(
 pub fn engine_from_job(job: &Job, engine: Engine) -> Result<Box<dyn CutterEngine>, CutterError> {
     let (tool, coefficients, parameters, stock) = case_from_job(job)?;
     match engine {
-        Engine::Analytic => Ok(Box::new(AnalyticEngine::new(
-            tool,
-            coefficients,
-            parameters,
-            stock,
-        )?)),
+        Engine::Analytic => {
+            if !job.tools.is_empty() {
+                return Err(CutterError::InvalidParameter {
+                    name: "cutting.engine".into(),
+                    value: "analytic".into(),
+                    reason: "the analytic engine cuts with the job's one [tool]: a tool table ([[tools]]) needs \
+                             the dexel engine"
+                        .into(),
+                });
+            }
+            if stock.mesh.is_some() {
+                return Err(CutterError::InvalidParameter {
+                    name: "cutting.engine".into(),
+                    value: "analytic".into(),
+                    reason: "the analytic engine cuts a box stock only: a mesh stock (stock.stl) needs the dexel \
+                             engine"
+                        .into(),
+                });
+            }
+            Ok(Box::new(AnalyticEngine::new(
+                tool,
+                coefficients,
+                parameters,
+                stock.bounds,
+            )?))
+        }
         Engine::Dexel => dexel_from_job(job, tool, coefficients, parameters, stock),
     }
 }
@@ -51,34 +110,60 @@ fn dexel_from_job(
     tool: Tool,
     coefficients: CuttingCoefficients,
     parameters: CuttingParameters,
-    stock: StockBox,
+    stock: JobStock,
 ) -> Result<Box<dyn CutterEngine>, CutterError> {
     let mut p = DexelParameters::default();
     if let Some(s) = job.cutting.dexel_spacing_mm {
         p.spacing = s * 1e-3;
     }
-    Ok(Box::new(DexelEngine::new(
-        tool,
-        coefficients,
-        parameters,
-        stock,
-        p,
-    )?))
+    let mut engine = match &stock.mesh {
+        Some(mesh) => DexelEngine::from_mesh(tool, coefficients, parameters, mesh, p)?,
+        None => DexelEngine::new(tool, coefficients, parameters, stock.bounds, p)?,
+    };
+    for (number, model) in tool_table(job, &parameters)? {
+        engine.add_tool(number, model)?;
+    }
+    Ok(Box::new(engine))
 }
 
-/// The sliced band height of a job (m): `cutting.sliced_height_mm`, else [`default_sliced_height`].
-pub fn sliced_height(job: &Job) -> f64 {
+/// The mechanistic models of the job's tool table (`[[tools]]`), each with its own geometry and coefficients
+/// (the job's `[cutting]` ones where it gives none), the job's slices, sliced band and spindle speed.
+pub fn tool_table(
+    job: &Job,
+    parameters: &CuttingParameters,
+) -> Result<Vec<(u32, MechanisticModel)>, CutterError> {
+    let c = &job.cutting;
+    job.tools
+        .iter()
+        .map(|t| {
+            let tool =
+                Tool::from_mm_deg(t.diameter_mm, &t.pitch_deg, t.helix_deg, t.flute_length_mm)?;
+            let [ktc, krc, kac] = t.shear_coefficients_mpa.unwrap_or(c.shear_coefficients_mpa);
+            let [kte, kre, kae] = t
+                .edge_coefficients_n_per_mm
+                .unwrap_or(c.edge_coefficients_n_per_mm);
+            let k = CuttingCoefficients::from_mpa_n_per_mm(ktc, krc, kac, kte, kre, kae);
+            parameters.validate(&tool)?;
+            Ok((t.number, MechanisticModel::new(tool, k, *parameters)?))
+        })
+        .collect()
+}
+
+/// The sliced band height of a job (m) whose stock has the bounds `stock`: `cutting.sliced_height_mm`, else
+/// [`default_sliced_height`].
+pub fn sliced_height(job: &Job, stock: &StockBox) -> f64 {
     job.cutting
         .sliced_height_mm
-        .map_or_else(|| default_sliced_height(job), |h| h * 1e-3)
+        .map_or_else(|| default_sliced_height(job, stock), |h| h * 1e-3)
 }
 
-/// Default height of the sliced band (m): the stock's largest extent above the tool tip along the tool axis
+/// Default height of the sliced band (m): the stock's (its bounding box's) largest extent above the tool tip
+/// along the tool axis
 /// over the path points (`Job::path_points`: the straight pass's ends, or a program's feed moves), i.e. the
 /// axial depth of cut at the deepest point of the path, plus 0.5 mm for deflection, within the flute length.
-pub fn default_sliced_height(job: &Job) -> f64 {
+pub fn default_sliced_height(job: &Job, stock: &StockBox) -> f64 {
     let axis = job.tool_axis();
-    let (lo, hi) = (mm3(job.stock.min_mm), mm3(job.stock.max_mm));
+    let (lo, hi) = (stock.min, stock.max);
     let mut ap: f64 = 0.0;
     for p in job.path_points() {
         for i in 0..8 {

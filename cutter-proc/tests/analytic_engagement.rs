@@ -172,6 +172,8 @@ fn rotated_case_gives_rotated_wrench() {
             ),
             linear_velocity: q * v,
             angular_velocity: q * w,
+            tool: 0,
+            spindle_speed: None,
         };
         let r1 = e1.step(&s1).unwrap();
         let r2 = e2.step(&s2).unwrap();

@@ -188,6 +188,8 @@ fn horizontal_tool_is_the_rotated_vertical_case() {
             ),
             linear_velocity: q * s1.linear_velocity,
             angular_velocity: Vector3::zeros(),
+            tool: 0,
+            spindle_speed: None,
         };
         let r1 = e1.step(&s1).unwrap();
         let r2 = e2.step(&s2).unwrap();

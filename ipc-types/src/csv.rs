@@ -129,6 +129,8 @@ pub fn read_setpoints(file: &str, text: &str) -> Result<Vec<Setpoint>, CsvError>
                 angular_velocity: a3(&v[13..]),
                 linear_acceleration: a3(&v[16..]),
                 angular_acceleration: a3(&v[19..]),
+                // The CSV has no machine columns: the job's tool and spindle.
+                machine: Default::default(),
             })
             .collect()
     })
@@ -144,6 +146,7 @@ pub fn read_tcp(file: &str, text: &str) -> Result<Vec<TcpState>, CsvError> {
                 orientation: [v[4], v[5], v[6], v[7]],
                 linear_velocity: a3(&v[8..]),
                 angular_velocity: a3(&v[11..]),
+                machine: Default::default(),
             })
             .collect()
     })

@@ -13,7 +13,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the message schema; peers refuse messages of another version.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Common header of every message.
 #[repr(C)]
@@ -45,10 +45,52 @@ impl Header {
     }
 }
 
+/// What the machine program says about the spindle at a step ([`Machine::spindle`]).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpindleMode {
+    /// The program says nothing of the spindle: the job's spindle speed, clockwise.
+    JobDefault = 0,
+    /// M3: clockwise (seen from the spindle toward the tip) at [`Machine::spindle_speed`].
+    Clockwise = 1,
+    /// M4: counter-clockwise at [`Machine::spindle_speed`].
+    CounterClockwise = 2,
+    /// M5: stopped.
+    Stopped = 3,
+}
+
+/// The machine state a step runs under, from the program's words (T/M6, S, M3/M4/M5): set by the optimiser in
+/// each [`Setpoint`], forwarded by the robot in its [`TcpState`] so that the cutter cuts with the right tool at
+/// the right spindle speed. All zero = the job's tool and spindle (a straight-path job, a CSV-driven run).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vm::Machine.v1")]
+pub struct Machine {
+    /// Active tool: the T number of the last tool change (M6) before the step; 0 before any (the job's
+    /// `[tool]`).
+    pub tool: u32,
+    /// [`SpindleMode`] as u32.
+    pub spindle: u32,
+    /// Programmed spindle speed (rad/s, ≥ 0) for `Clockwise` / `CounterClockwise`; 0 = the job's speed.
+    pub spindle_speed: f64,
+}
+
+impl Machine {
+    /// Decoded spindle mode (an unknown value reads as the job default).
+    pub fn spindle(&self) -> SpindleMode {
+        match self.spindle {
+            1 => SpindleMode::Clockwise,
+            2 => SpindleMode::CounterClockwise,
+            3 => SpindleMode::Stopped,
+            _ => SpindleMode::JobDefault,
+        }
+    }
+}
+
 /// Commanded TCP motion at step n (optimiser → robot).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vm::Setpoint.v1")]
+#[type_name("vm::Setpoint.v2")]
 pub struct Setpoint {
     pub header: Header,
     /// Commanded TCP position (m, world).
@@ -67,12 +109,14 @@ pub struct Setpoint {
     pub s: f64,
     /// Feed ṡ along the path (m/s).
     pub feed: f64,
+    /// Tool and spindle of the step.
+    pub machine: Machine,
 }
 
 /// Actual TCP state at t_n (robot → cutter and optimiser).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vm::TcpState.v1")]
+#[type_name("vm::TcpState.v2")]
 pub struct TcpState {
     pub header: Header,
     /// Actual TCP position, deformation included (m, world).
@@ -83,6 +127,8 @@ pub struct TcpState {
     pub linear_velocity: [f64; 3],
     /// Actual angular velocity (rad/s).
     pub angular_velocity: [f64; 3],
+    /// Tool and spindle of the step, as commanded in the step's setpoint.
+    pub machine: Machine,
 }
 
 /// Milling wrench at t_n (cutter → robot, also read by the optimiser).
@@ -269,6 +315,10 @@ impl Finite for Setpoint {
             ("angular_acceleration", bad3(&self.angular_acceleration)),
             ("s", !self.s.is_finite()),
             ("feed", !self.feed.is_finite()),
+            (
+                "machine.spindle_speed",
+                !self.machine.spindle_speed.is_finite(),
+            ),
         ]
         .into_iter()
         .find(|(_, bad)| *bad)
@@ -284,6 +334,10 @@ impl Finite for TcpState {
             ("orientation", bad3(&self.orientation)),
             ("linear_velocity", bad3(&self.linear_velocity)),
             ("angular_velocity", bad3(&self.angular_velocity)),
+            (
+                "machine.spindle_speed",
+                !self.machine.spindle_speed.is_finite(),
+            ),
         ]
         .into_iter()
         .find(|(_, bad)| *bad)
@@ -332,8 +386,9 @@ impl Finite for Status {
 
 // Compile-time layout assertions: changing any of these is a schema change.
 const _: () = assert!(core::mem::size_of::<Header>() == 32);
-const _: () = assert!(core::mem::size_of::<Setpoint>() == 32 + 8 * (3 + 4 + 3 * 4 + 2));
-const _: () = assert!(core::mem::size_of::<TcpState>() == 32 + 8 * (3 + 4 + 3 + 3));
+const _: () = assert!(core::mem::size_of::<Machine>() == 16);
+const _: () = assert!(core::mem::size_of::<Setpoint>() == 32 + 8 * (3 + 4 + 3 * 4 + 2) + 16);
+const _: () = assert!(core::mem::size_of::<TcpState>() == 32 + 8 * (3 + 4 + 3 + 3) + 16);
 const _: () = assert!(core::mem::size_of::<MillingForce>() == 32 + 8 * 6 + 8 + 16);
 const _: () = assert!(core::mem::size_of::<Control>() == 32 + 8 + 16);
 const _: () = assert!(core::mem::size_of::<Status>() == 32 + 8 + 8 + 8 + 3 * 8);

@@ -4,9 +4,9 @@
 //! The trajectory is the job's nominal one (`job::Job::trajectory`: its straight pass or its G-code program
 //! placed in the world by the program frame).
 
-use ipc_types::{Header, Role, Setpoint};
+use ipc_types::{Header, Machine, Role, Setpoint, SpindleMode};
 use nalgebra::Vector3;
-use trajectory::{SetpointSample, Trajectory, TrajectoryError};
+use trajectory::{BlockSpan, SetpointSample, Spindle, Trajectory, TrajectoryError};
 
 /// Commanded setpoints and the nominal positions they were derived from.
 #[derive(Debug, Clone)]
@@ -33,8 +33,24 @@ impl Plan {
     }
 }
 
-/// Encode one trajectory sample as a setpoint of step `n`.
-fn setpoint(n: u64, s: &SetpointSample) -> Setpoint {
+/// The machine state of a block: its tool (0 before any M6), its spindle sense and programmed speed. A program
+/// that never starts the spindle (`program_spindle` false) runs at the job's spindle speed.
+pub fn machine_of(b: &BlockSpan, program_spindle: bool) -> Machine {
+    let spindle = match (program_spindle, b.spindle) {
+        (false, _) => SpindleMode::JobDefault,
+        (true, Spindle::Cw) => SpindleMode::Clockwise,
+        (true, Spindle::Ccw) => SpindleMode::CounterClockwise,
+        (true, Spindle::Off) => SpindleMode::Stopped,
+    };
+    Machine {
+        tool: b.tool.unwrap_or(0),
+        spindle: spindle as u32,
+        spindle_speed: b.spindle_speed.unwrap_or(0.0),
+    }
+}
+
+/// Encode one trajectory sample as a setpoint of step `n` under `machine`.
+fn setpoint(n: u64, s: &SetpointSample, machine: Machine) -> Setpoint {
     let (position, orientation) = job::pose_to_wire(&s.pose);
     Setpoint {
         header: Header::new(Role::Optimiser, 0, n, s.t),
@@ -46,16 +62,19 @@ fn setpoint(n: u64, s: &SetpointSample) -> Setpoint {
         angular_acceleration: s.angular_acceleration.into(),
         s: s.s,
         feed: s.s_dot,
+        machine,
     }
 }
 
 /// Sample a trajectory at dt into a plan.
 pub fn plan_from(traj: &Trajectory, dt: f64) -> Result<Plan, TrajectoryError> {
     let samples = traj.sample(dt)?;
+    let path = &traj.path;
+    let program_spindle = path.block_spans().iter().any(|b| b.spindle != Spindle::Off);
     let setpoints = samples
         .iter()
         .enumerate()
-        .map(|(n, s)| setpoint(n as u64, s))
+        .map(|(n, s)| setpoint(n as u64, s, machine_of(path.span_at(s.s), program_spindle)))
         .collect();
     let nominal = samples
         .iter()

@@ -42,8 +42,13 @@ pub fn wrench(f: &MillingForce) -> Wrench {
     }
 }
 
-/// Encode a TCP sample (header filled by the caller).
-pub fn tcp_state(header: ipc_types::Header, s: &TcpSample) -> TcpState {
+/// Encode a TCP sample (header filled by the caller), with the machine state of the step's setpoint
+/// forwarded to the cutter.
+pub fn tcp_state(
+    header: ipc_types::Header,
+    s: &TcpSample,
+    machine: ipc_types::Machine,
+) -> TcpState {
     let (position, orientation) = job::pose_to_wire(&s.pose);
     TcpState {
         header,
@@ -51,6 +56,7 @@ pub fn tcp_state(header: ipc_types::Header, s: &TcpSample) -> TcpState {
         orientation,
         linear_velocity: s.linear_velocity.into(),
         angular_velocity: s.angular_velocity.into(),
+        machine,
     }
 }
 
@@ -99,7 +105,7 @@ impl StepLoop for RobotLoop {
             .model
             .start(&command(&sp), dt)
             .map_err(|source| NodeError::Model { step: 0, source })?;
-        let msg = Message::Tcp(tcp_state(ep.header(0, sp.header.time), &sample));
+        let msg = Message::Tcp(tcp_state(ep.header(0, sp.header.time), &sample, sp.machine));
         ep.send_step(&msg, Role::Cutter, 0, steps == 1)?;
         for n in 0..steps - 1 {
             let f = ep.recv_force(n)?;
@@ -112,7 +118,11 @@ impl StepLoop for RobotLoop {
                     source,
                 })?;
             self.newton_iterations += self.model.stats().newton_iterations as u64;
-            let msg = Message::Tcp(tcp_state(ep.header(n + 1, sp.header.time), &sample));
+            let msg = Message::Tcp(tcp_state(
+                ep.header(n + 1, sp.header.time),
+                &sample,
+                sp.machine,
+            ));
             ep.send_step(&msg, Role::Cutter, n + 1, n + 2 == steps)?;
         }
         // The last force closes the lock-step of this run.
@@ -162,7 +172,7 @@ pub fn run_standalone(
             model.step(&command(sp), &force_at(step - 1))
         }
         .map_err(|source| NodeError::Model { step, source })?;
-        out.push(tcp_state(h, &s));
+        out.push(tcp_state(h, &s, sp.machine));
     }
     Ok(out)
 }

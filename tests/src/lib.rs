@@ -287,6 +287,7 @@ pub fn run_direct(job_path: &Path, robot_model: &str, cutter_engine: &str) -> Re
         let t = tcp_state(
             Header::new(Role::Robot, 1, n as u64, sp.header.time),
             &sample,
+            sp.machine,
         );
         let r = engine.step(&cutter_proc::node::tool_state(&t))?;
         let f = cutter_proc::node::milling_force(

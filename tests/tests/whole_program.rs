@@ -11,7 +11,6 @@
 //!   stations), the whole-program cord error is the largest of the sections' and the accumulated error their
 //!   sum.
 
-#[allow(dead_code)]
 #[path = "../../cutter-proc/tests/common/mod.rs"]
 mod oracle;
 
@@ -158,4 +157,114 @@ fn stepdowns_cut_the_layer_left_and_rapids_are_simulated_but_not_measured() {
     let lines: Vec<[usize; 2]> = m.sections.iter().map(|s| s.lines).collect();
     assert_eq!(lines, [[17, 18], [22, 23], [29, 31]]);
     assert_eq!(summary.statuses["initial"].status, "done");
+}
+
+/// Mean force (N) of the records on the feed run `run` whose program x lies in [10, 30] mm (steady cut).
+fn steady_mean(
+    recs: &[optimiser_proc::record::StepRecord],
+    run: &trajectory::FeedRun,
+) -> (Vector3<f64>, usize) {
+    let steady: Vec<_> = recs
+        .iter()
+        .filter(|r| r.s > run.s_start && r.s < run.s_end)
+        .filter(|r| (0.010..=0.030).contains(&(r.nominal.x - ORIGIN[0])))
+        .collect();
+    let n = steady.len();
+    (
+        steady.iter().map(|r| r.force).sum::<Vector3<f64>>() / n.max(1) as f64,
+        n,
+    )
+}
+
+#[test]
+fn a_tool_change_cuts_with_the_new_tool_at_its_spindle_speed() {
+    let out = scratch("two-tools");
+    let mut set = InprocSet::start(&job("tests/jobs/two-tools.toml"), "flexible", "dexel").unwrap();
+    let params = optimiser_proc::workflow::WorkflowParams::from_job(&set.job);
+    let traj = set.trajectory.clone();
+    let job = set.job.clone();
+    let sim = {
+        let mut wf = set.workflow(&out, params);
+        wf.initial(&traj).unwrap()
+    };
+    set.finish().unwrap();
+    assert_eq!(job.program_tools(), [1, 2]);
+    let runs = traj.path.feed_runs();
+    assert_eq!(runs.len(), 2);
+    // The plan commands T1 at 11250 rpm on the wall, T2 at 15000 rpm on the slot.
+    let rpm = |w: f64| w * 30.0 / PI;
+    for (run, (tool, speed)) in runs.iter().zip([(1, 11250.0), (2, 15000.0)]) {
+        let mid = 0.5 * (run.s_start + run.s_end);
+        let sp = sim.plan.setpoints.iter().find(|p| p.s >= mid).unwrap();
+        assert_eq!(sp.machine.tool, tool);
+        assert!((rpm(sp.machine.spindle_speed) - speed).abs() < 1e-9);
+    }
+    let c = &job.cutting;
+    let k = cutter_proc::CuttingCoefficients::from_mpa_n_per_mm(
+        c.shear_coefficients_mpa[0],
+        c.shear_coefficients_mpa[1],
+        c.shear_coefficients_mpa[2],
+        c.edge_coefficients_n_per_mm[0],
+        c.edge_coefficients_n_per_mm[1],
+        c.edge_coefficients_n_per_mm[2],
+    );
+    // T1: D10 half immersion (down-milling), f_z = 0.1 mm; T2: D6 full slot, f_z = 30 mm/s / (2 · 250 Hz).
+    let expect = [
+        oracle::closed_form_mean(&k, PI / 2.0, PI, 1e-3, 2e-4, 2, 5e-3, 30f64.to_radians()).0,
+        oracle::closed_form_mean(&k, 0.0, PI, 1e-3, 1.2e-4, 2, 3e-3, 30f64.to_radians()).0,
+    ];
+    for (k, (run, f)) in runs.iter().zip(&expect).enumerate() {
+        let (mean, n) = steady_mean(&sim.records, run);
+        println!(
+            "pass {} (T{}): mean force {:.1?} N over {n} steps, closed form {:.1?}",
+            k + 1,
+            k + 1,
+            mean.as_slice(),
+            f.as_slice()
+        );
+        assert!(n > 4000, "{n}");
+        for i in 0..3 {
+            assert!(
+                (mean[i] - f[i]).abs() < 0.12 * f.norm(),
+                "pass {}: {mean:?} vs {f:?}",
+                k + 1
+            );
+        }
+    }
+    // T2's slot: the removed volume is that of a 6 mm slot 1 mm deep over the 40 mm in the block plus the
+    // half-disc at its end (a D10 would remove 439 mm³), and the force repeats at T2's tooth period
+    // (2 flutes at 15000 rpm: 2 ms = 20 steps; at T1's 11250 rpm it would be 26.7 steps).
+    let slot = &runs[1];
+    let removed: f64 = sim
+        .records
+        .iter()
+        .filter(|r| r.s > slot.s_start && r.s <= slot.s_end)
+        .map(|r| r.removed_volume)
+        .sum::<f64>()
+        * 1e9;
+    let ideal = 6.0 * 1.0 * 40.0 + 0.5 * PI * 9.0;
+    println!("slot removed {removed:.1} mm³ (ideal {ideal:.1} mm³)");
+    // The flexible robot deflects into the cut (its z error is ~0.1 mm on a 1 mm depth): up to +25 %.
+    assert!(
+        removed > 0.95 * ideal && removed < 1.25 * ideal,
+        "{removed} mm³ vs {ideal}"
+    );
+    let f: Vec<f64> = sim
+        .records
+        .iter()
+        .filter(|r| r.s > slot.s_start && r.s < slot.s_end)
+        .filter(|r| (0.010..=0.030).contains(&(r.nominal.x - ORIGIN[0])))
+        .map(|r| r.force.norm())
+        .collect();
+    let m = f.iter().sum::<f64>() / f.len() as f64;
+    let corr = |lag: usize| -> f64 {
+        (0..f.len() - lag)
+            .map(|i| (f[i] - m) * (f[i + lag] - m))
+            .sum::<f64>()
+    };
+    let best = (12..36)
+        .max_by(|a, b| corr(*a).total_cmp(&corr(*b)))
+        .unwrap();
+    println!("slot force period: {best} steps");
+    assert!((19..=21).contains(&best), "tooth period {best} steps");
 }

@@ -30,6 +30,7 @@ use crate::tool::{CuttingCoefficients, CuttingParameters, Tool};
 
 use super::frame::Frame;
 use super::grid::TriDexel;
+use super::mesh::TriangleMesh;
 
 /// Largest number of removal sub-steps per step.
 pub const MAX_SUBSTEPS: usize = 256;
@@ -112,6 +113,16 @@ impl DexelParameters {
 #[derive(Debug, Clone)]
 pub struct DexelEngine {
     pub(super) model: MechanisticModel,
+    /// The tool table: (T number, model) of the tools a program may change to; the job's `[tool]` (T 0) is the
+    /// model built with the engine.
+    tools: Vec<(u32, MechanisticModel)>,
+    /// T number of the active model.
+    active_tool: u32,
+    /// Spindle phase bookkeeping: the angle `phase0` (rad) at the time `t_change` (s) of the last speed change
+    /// and the speed since (rad/s); the angle at t is phase0 + ω·(t − t_change) (= Ω·t without any change).
+    phase0: f64,
+    t_change: f64,
+    omega: Option<f64>,
     pub(super) params: DexelParameters,
     pub(super) dexel: TriDexel,
     dt: f64,
@@ -148,13 +159,46 @@ impl DexelEngine {
         dexel: DexelParameters,
     ) -> Result<Self, CutterError> {
         dexel.validate()?;
-        let model = MechanisticModel::new(tool, coefficients, parameters)?;
         let grid = TriDexel::new(stock, dexel.spacing)?;
+        Self::with_workpiece(tool, coefficients, parameters, grid, dexel)
+    }
+
+    /// Closed mesh stock ([`TriDexel::from_mesh`]) discretised at `dexel.spacing`; [`CutterEngine::reset`]
+    /// restores the mesh stock.
+    pub fn from_mesh(
+        tool: Tool,
+        coefficients: CuttingCoefficients,
+        parameters: CuttingParameters,
+        mesh: &TriangleMesh,
+        dexel: DexelParameters,
+    ) -> Result<Self, CutterError> {
+        dexel.validate()?;
+        let grid = TriDexel::from_mesh(mesh, dexel.spacing)?;
+        Self::with_workpiece(tool, coefficients, parameters, grid, dexel)
+    }
+
+    /// The engine over a given workpiece (its own spacing is used; `dexel.spacing` is only validated).
+    /// [`CutterEngine::reset`] restores the workpiece's initial stock ([`TriDexel::reset`]: the full box, or the
+    /// mesh stock), not its state when passed here.
+    pub fn with_workpiece(
+        tool: Tool,
+        coefficients: CuttingCoefficients,
+        parameters: CuttingParameters,
+        workpiece: TriDexel,
+        dexel: DexelParameters,
+    ) -> Result<Self, CutterError> {
+        dexel.validate()?;
+        let model = MechanisticModel::new(tool, coefficients, parameters)?;
         let n = model.n_elements();
         Ok(Self {
+            tools: vec![(0, model.clone())],
+            active_tool: 0,
+            phase0: 0.0,
+            t_change: 0.0,
+            omega: None,
             model,
             params: dexel,
-            dexel: grid,
+            dexel: workpiece,
             dt: 1e-4,
             prev: None,
             chips: vec![0.0; n],
@@ -162,6 +206,68 @@ impl DexelEngine {
             deep_hits: 0,
             unsliced: 0.0,
         })
+    }
+
+    /// Add the model of tool T `number` (≥ 1) to the tool table: a step whose [`ToolState::tool`] is `number`
+    /// cuts with it (the tool change of the program's `T… M6`); the stock is shared by every tool.
+    pub fn add_tool(&mut self, number: u32, model: MechanisticModel) -> Result<(), CutterError> {
+        if number == 0 || self.tools.iter().any(|(n, _)| *n == number) {
+            return Err(CutterError::InvalidParameter {
+                name: "tool number".into(),
+                value: number.to_string(),
+                reason: "a T number ≥ 1 not yet in the engine's tool table".into(),
+            });
+        }
+        self.tools.push((number, model));
+        Ok(())
+    }
+
+    /// Switch to the tool and spindle speed a step asks for (module doc: tools and spindle).
+    fn set_machine(&mut self, state: &ToolState, t_prev: f64) -> Result<f64, CutterError> {
+        // Without a tool table the job's [tool] is every tool.
+        if state.tool != self.active_tool && self.tools.len() > 1 {
+            let Some((_, m)) = self.tools.iter().find(|(n, _)| *n == state.tool) else {
+                return Err(CutterError::InvalidInput {
+                    time: state.time,
+                    reason: format!(
+                        "tool T{} is not in the cutter's tool table (T numbers {:?}; 0 = the job's [tool])",
+                        state.tool,
+                        self.tools.iter().map(|t| t.0).collect::<Vec<_>>()
+                    ),
+                });
+            };
+            self.model = m.clone();
+            self.active_tool = state.tool;
+            let n = self.model.n_elements();
+            self.chips = vec![0.0; n];
+            self.angles = vec![0.0; n];
+        }
+        let omega = state
+            .spindle_speed
+            .unwrap_or(self.tools[0].1.spindle_speed());
+        if !(omega.is_finite() && omega >= 0.0) {
+            return Err(CutterError::InvalidInput {
+                time: state.time,
+                reason: format!("spindle speed {omega} rad/s: a clockwise speed ≥ 0 is simulated"),
+            });
+        }
+        let current = self.omega.unwrap_or(self.tools[0].1.spindle_speed());
+        // The same speed written another way (S in rpm vs the job's rpm) is no change.
+        if (omega - current).abs() > 1e-12 * current.max(omega) {
+            self.phase0 += current * (t_prev - self.t_change);
+            self.t_change = t_prev;
+            self.omega = Some(omega);
+        }
+        Ok(omega)
+    }
+
+    /// Spindle angle (rad) at time t under the current speed.
+    fn spindle_angle(&self, t: f64, omega: f64) -> f64 {
+        if self.t_change == 0.0 && self.phase0 == 0.0 {
+            omega * t
+        } else {
+            self.phase0 + omega * (t - self.t_change)
+        }
     }
 
     /// The mechanistic model.
@@ -234,6 +340,14 @@ impl CutterEngine for DexelEngine {
         self.dt = dt;
         self.dexel.reset();
         self.prev = None;
+        if self.active_tool != 0 {
+            self.model = self.tools[0].1.clone();
+            self.active_tool = 0;
+            let n = self.model.n_elements();
+            self.chips = vec![0.0; n];
+            self.angles = vec![0.0; n];
+        }
+        (self.phase0, self.t_change, self.omega) = (0.0, 0.0, None);
         self.chips.fill(0.0);
         self.deep_hits = 0;
         self.unsliced = 0.0;
@@ -249,7 +363,6 @@ impl CutterEngine for DexelEngine {
         }
         let cur = Frame::new(&state.pose);
         let g_axis = aligned_axis(&cur.axis, state.time)?;
-        let omega = self.model.spindle_speed();
         let (t_prev, pose_prev) = self.prev.unwrap_or_else(|| {
             let back = Translation3::from(-state.linear_velocity * self.dt);
             (state.time - self.dt, back * state.pose)
@@ -260,8 +373,21 @@ impl CutterEngine for DexelEngine {
                 reason: format!("time does not increase (previous step at {t_prev} s)"),
             });
         }
-        let spindle = omega * state.time;
-        let spindle_prev = omega * t_prev;
+        let omega = self.set_machine(state, t_prev)?;
+        if omega == 0.0 {
+            // Spindle stopped: nothing is cut; a tool that reaches the stock would crash into it.
+            if self.path_may_touch_stock(&pose_prev, &state.pose) {
+                return Err(CutterError::InvalidInput {
+                    time: state.time,
+                    reason: "the tool reaches the stock with the spindle stopped (M5)".into(),
+                });
+            }
+            self.prev = Some((state.time, state.pose));
+            self.chips.fill(0.0);
+            return Ok(CutResult::default());
+        }
+        let spindle = self.spindle_angle(state.time, omega);
+        let spindle_prev = self.spindle_angle(t_prev, omega);
         // band: largest per-tooth feed of the slices' axis points
         let max_pitch = self
             .model

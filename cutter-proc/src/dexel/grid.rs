@@ -6,6 +6,11 @@
 //! The spacing per axis is s(a) = extent(a) / n(a) with n(a) = round(extent(a) / spacing), so the box is tiled
 //! exactly. Each ray represents the prism of cross-section s(t1)·s(t2) around it, so each grid alone gives a
 //! volume Σ length·s(t1)·s(t2); the three are redundant views of the same solid (each exact along its own axis).
+//!
+//! The initial stock is the full box ([`TriDexel::new`]) or a closed triangle mesh ray cast into the grids of its
+//! bounding box ([`TriDexel::from_mesh`], `mesh.rs`); [`TriDexel::reset`] restores whichever it was.
+
+use std::sync::Arc;
 
 use crate::error::CutterError;
 use crate::stock::StockBox;
@@ -47,13 +52,15 @@ impl DexelGrid {
     }
 }
 
-/// The three grids over a box stock.
+/// The three grids over a box (the stock box, or the bounding box of a mesh stock: [`TriDexel::from_mesh`]).
 #[derive(Debug, Clone)]
 pub struct TriDexel {
     stock: StockBox,
     n: [usize; 3],
     s: [f64; 3],
     grids: [DexelGrid; 3],
+    /// The initial rays of a stock that is not the full box (a mesh stock), restored by [`TriDexel::reset`].
+    initial: Option<Arc<[Vec<IntervalList>; 3]>>,
 }
 
 /// Largest number of rays accepted (memory guard: ~32 bytes per ray).
@@ -99,16 +106,43 @@ impl TriDexel {
                 rays: vec![IntervalList::single(0.0, e[g] as f32); counts[0] * counts[1]],
             }
         });
-        Ok(Self { stock, n, s, grids })
+        Ok(Self {
+            stock,
+            n,
+            s,
+            grids,
+            initial: None,
+        })
     }
 
-    /// Restore the full box.
+    /// Replace the rays of the three grids (same counts as now) and make them the initial stock that
+    /// [`TriDexel::reset`] restores (a mesh stock).
+    pub(super) fn set_initial_rays(&mut self, rays: [Vec<IntervalList>; 3]) {
+        for (g, r) in self.grids.iter_mut().zip(&rays) {
+            assert_eq!(r.len(), g.rays.len(), "ray count of grid {}", g.axis);
+            g.rays.clone_from(r);
+        }
+        self.initial = Some(Arc::new(rays));
+    }
+
+    /// Restore the initial stock: the full box, or the initial rays of a mesh stock.
     pub fn reset(&mut self) {
+        if let Some(init) = &self.initial {
+            for (g, r) in self.grids.iter_mut().zip(init.iter()) {
+                g.rays.clone_from(r);
+            }
+            return;
+        }
         let e = self.stock.extent();
         for g in &mut self.grids {
             let full = IntervalList::single(0.0, e[g.axis] as f32);
             g.rays.iter_mut().for_each(|r| *r = full.clone());
         }
+    }
+
+    /// Whether the initial stock is the full box (not a mesh stock).
+    pub fn is_box_stock(&self) -> bool {
+        self.initial.is_none()
     }
 
     /// The stock box.

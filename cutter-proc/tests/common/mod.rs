@@ -19,6 +19,8 @@ pub fn state(time: f64, tip: Vector3<f64>, rot: UnitQuaternion<f64>, v: Vector3<
         pose: Isometry3::from_parts(Translation3::from(tip), rot),
         linear_velocity: v,
         angular_velocity: Vector3::zeros(),
+        tool: 0,
+        spindle_speed: None,
     }
 }
 

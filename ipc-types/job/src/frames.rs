@@ -87,6 +87,14 @@ impl Job {
         .into()
     }
 
+    /// Placement of a mesh stock's STL frame in the world: `stock.stl_origin_mm`, `stock.stl_rpy_deg`.
+    pub fn world_from_stl(&self) -> Isometry3<f64> {
+        placement(
+            self.stock.stl_origin_mm.unwrap_or([0.0; 3]),
+            self.stock.stl_rpy_deg.unwrap_or([0.0; 3]),
+        )
+    }
+
     /// Placement of the robot's floor mount in the world: `robot.base_position_mm`, `robot.base_rpy_deg`.
     pub fn world_from_base(&self) -> Isometry3<f64> {
         placement(self.robot.base_position_mm, self.robot.base_rpy_deg)

@@ -23,6 +23,7 @@ mod path;
 pub mod peer;
 pub mod schema;
 pub mod source;
+mod tools;
 mod validate;
 
 use std::path::Path;
@@ -32,7 +33,7 @@ pub use kinds::{Engine, RobotModel, Stage};
 pub use path::{BYTES_PER_STEP, MAX_DURATION_S, MAX_STEPS};
 pub use schema::{
     CompensationSection, CuttingSection, PathSection, RobotSection, SimulationSection,
-    StockSection, ToolSection,
+    StockSection, ToolEntry, ToolSection,
 };
 pub use source::{JobError, JobSource};
 pub use trajectory::Program;
@@ -50,6 +51,11 @@ pub struct Job {
     pub compensation: Option<CompensationSection>,
     /// The parsed `path.program` (program frame, SI); `None` for a straight pass.
     pub program: Option<Program>,
+    /// The tool table (`[[tools]]`), validated; empty: the job's `[tool]` is every tool.
+    pub tools: Vec<ToolEntry>,
+    /// The mesh stock's file (`stock.stl` relative to the job file's folder), checked to exist; `None` for a
+    /// box stock. Read and checked (closed mesh) by the cutter.
+    pub stock_stl: Option<std::path::PathBuf>,
 }
 
 impl Job {
@@ -94,7 +100,27 @@ impl Job {
     pub fn parse(src: &JobSource) -> Result<Job, JobError> {
         let file: schema::JobFile = toml::from_str(&src.text).map_err(|e| src.toml_error(&e))?;
         file.validate(src)?;
+        tools::validate(&file.tools, src)?;
         let program = path::load_program(&file.path, src)?;
+        if let Some(p) = &program {
+            tools::check_program(&file.tools, p, src)?;
+        }
+        let stock_stl = match &file.stock.stl {
+            Some(name) => {
+                let dir = Path::new(&src.file).parent().unwrap_or(Path::new(""));
+                let p = dir.join(name);
+                if !p.is_file() {
+                    return Err(JobError::invalid(
+                        src,
+                        "stock.stl",
+                        format!("{name:?}"),
+                        format!("a readable STL file ({} is not a file)", p.display()),
+                    ));
+                }
+                Some(p)
+            }
+            None => None,
+        };
         Ok(Job {
             simulation: file.simulation,
             tool: file.tool,
@@ -104,6 +130,8 @@ impl Job {
             path: file.path,
             compensation: file.compensation,
             program,
+            tools: file.tools,
+            stock_stl,
         })
     }
 

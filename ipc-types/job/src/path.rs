@@ -337,8 +337,8 @@ impl Job {
             .find(|b| b.spindle_speed.is_some_and(|s| (s - n).abs() > 1e-6 * n))
         {
             tracing::warn!(
-                "{}:{}: programmed spindle speed {:.0} rpm differs from the job's {:.0} rpm (the cutter uses the \
-                 job's)",
+                "{}:{}: programmed spindle speed {:.0} rpm differs from the job's {:.0} rpm (the dexel cutter cuts \
+                 at the programmed S; the job's sets the feedrate stage's reference f_z·z·N)",
                 program.file,
                 b.line,
                 b.spindle_speed.unwrap_or(0.0) * 30.0 / std::f64::consts::PI,

@@ -17,6 +17,34 @@ pub(crate) struct JobFile {
     pub path: PathSection,
     #[serde(default)]
     pub compensation: Option<CompensationSection>,
+    /// The tool table (`[[tools]]`), selected by the program's T word at M6; empty: the job's `[tool]` is
+    /// every tool.
+    #[serde(default)]
+    pub tools: Vec<ToolEntry>,
+}
+
+/// One tool of the tool table (`[[tools]]`): a flat end mill selected by the program's `T<number> M6`. Its
+/// cutting coefficients default to the job's `[cutting]` ones (same material). The tool tip is the TCP of every
+/// tool (the program's Z is the tool tip, G43 H): the robot's `tool_offset_mm` holds for each.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ToolEntry {
+    /// T number (1 … 9999).
+    pub number: u32,
+    /// Diameter (mm).
+    pub diameter_mm: f64,
+    /// Pitch angles between consecutive flutes (deg); one per flute, summing to 360.
+    pub pitch_deg: Vec<f64>,
+    /// Helix angle (deg).
+    pub helix_deg: f64,
+    /// Flute (cutting) length (mm).
+    pub flute_length_mm: f64,
+    /// Shear coefficients K_tc, K_rc, K_ac (MPa) of this tool in the job's material. Default: `[cutting]`'s.
+    #[serde(default)]
+    pub shear_coefficients_mpa: Option<[f64; 3]>,
+    /// Edge coefficients K_te, K_re, K_ae (N/mm). Default: `[cutting]`'s.
+    #[serde(default)]
+    pub edge_coefficients_n_per_mm: Option<[f64; 3]>,
 }
 
 /// Simulation settings.
@@ -71,10 +99,23 @@ pub struct CuttingSection {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct StockSection {
-    /// Minimum corner (mm).
-    pub min_mm: [f64; 3],
-    /// Maximum corner (mm).
-    pub max_mm: [f64; 3],
+    /// Minimum corner of a box stock (mm). Required without `stl`, refused with it.
+    #[serde(default)]
+    pub min_mm: Option<[f64; 3]>,
+    /// Maximum corner of a box stock (mm). Required without `stl`, refused with it.
+    #[serde(default)]
+    pub max_mm: Option<[f64; 3]>,
+    /// A closed triangle mesh of the stock (STL, ASCII or binary, in mm), relative to the job file's folder;
+    /// placed in the world by `stl_origin_mm` / `stl_rpy_deg`. A mesh that is not closed is refused.
+    #[serde(default)]
+    pub stl: Option<String>,
+    /// Where the STL's origin lies in the world (mm). Only with `stl`; default [0, 0, 0].
+    #[serde(default)]
+    pub stl_origin_mm: Option<[f64; 3]>,
+    /// Orientation of the STL's axes in the world, roll-pitch-yaw (deg, as `robot.base_rpy_deg`). Only with
+    /// `stl`; default [0, 0, 0].
+    #[serde(default)]
+    pub stl_rpy_deg: Option<[f64; 3]>,
 }
 
 /// Robot placement and tool mounting.

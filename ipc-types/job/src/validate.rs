@@ -144,14 +144,74 @@ impl JobFile {
             open_closed("cutting.sliced_height_mm", 0.0, fl, &allowed).check(src, h)?;
         }
         let s = &self.stock;
-        for i in 0..3 {
-            if !(s.min_mm[i].is_finite() && s.max_mm[i].is_finite() && s.max_mm[i] > s.min_mm[i]) {
+        match (&s.stl, s.min_mm, s.max_mm) {
+            (None, Some(lo), Some(hi)) => {
+                for i in 0..3 {
+                    if !(lo[i].is_finite() && hi[i].is_finite() && hi[i] > lo[i]) {
+                        return Err(JobError::invalid(
+                            src,
+                            "stock.max_mm",
+                            format!("{hi:?} with min_mm {lo:?}"),
+                            "max_mm > min_mm on every axis",
+                        ));
+                    }
+                }
+                if s.stl_origin_mm.is_some() || s.stl_rpy_deg.is_some() {
+                    let key = if s.stl_origin_mm.is_some() {
+                        "stock.stl_origin_mm"
+                    } else {
+                        "stock.stl_rpy_deg"
+                    };
+                    return Err(JobError::invalid(
+                        src,
+                        key,
+                        "(given)",
+                        "only with stock.stl",
+                    ));
+                }
+            }
+            (None, _, _) => {
+                let key = if s.min_mm.is_none() {
+                    "stock.min_mm"
+                } else {
+                    "stock.max_mm"
+                };
                 return Err(JobError::invalid(
                     src,
-                    "stock.max_mm",
-                    format!("{:?} with min_mm {:?}", s.max_mm, s.min_mm),
-                    "max_mm > min_mm on every axis",
+                    key,
+                    "(missing)",
+                    "a box stock (min_mm and max_mm) or a mesh stock (stl)",
                 ));
+            }
+            (Some(_), lo, hi) => {
+                if lo.is_some() || hi.is_some() {
+                    let key = if lo.is_some() {
+                        "stock.min_mm"
+                    } else {
+                        "stock.max_mm"
+                    };
+                    return Err(JobError::invalid(
+                        src,
+                        key,
+                        "(given with stock.stl)",
+                        "either a box (min_mm, max_mm) or a mesh (stl), not both",
+                    ));
+                }
+                for (key, v) in [
+                    ("stock.stl_origin_mm", s.stl_origin_mm),
+                    ("stock.stl_rpy_deg", s.stl_rpy_deg),
+                ] {
+                    if let Some(v) = v {
+                        if v.iter().any(|c| !c.is_finite()) {
+                            return Err(JobError::invalid(
+                                src,
+                                key,
+                                format!("{v:?}"),
+                                "finite numbers",
+                            ));
+                        }
+                    }
+                }
             }
         }
         self.validate_finite_vectors(src)?;

@@ -54,6 +54,7 @@ pub mod gcode;
 mod hermite;
 pub mod lspb;
 pub mod path;
+mod runs;
 pub mod setpoints;
 
 pub use error::{GcodeError, Result, TrajectoryError};
@@ -64,7 +65,8 @@ pub use lspb::{
     blend_distance, blend_duration, BlendPlacement, JerkSegment, Overlay, ProfileLimits,
     ProfileState, SpeedProfile, Transition,
 };
-pub use path::{vertical_tool, BlockSpan, FeedRun, Path, PathParameters, PathPoint};
+pub use path::{vertical_tool, BlockSpan, Path, PathParameters, PathPoint};
+pub use runs::FeedRun;
 pub use setpoints::{
     nominal_position_at, sample, setpoint_at, setpoints, SetpointSample, Setpoints, Trajectory,
 };

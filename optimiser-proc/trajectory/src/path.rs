@@ -37,7 +37,7 @@
 //! (ṡ = 0, the speed profile comes to rest) at every junction that touches a rapid and at every reversal of the
 //! direction, as a controller does at the end of a positioning move (exact stop): there the node is a CORNER
 //! node with its own incoming and outgoing tangents, the path is only C0, and the programmed corner is
-//! reproduced exactly instead of rounded ([`Path::stops`]). [`Path::feed_runs`] lists the maximal runs of feed
+//! reproduced exactly instead of rounded ([`Path::stops`]). [`Path::feed_runs`](crate::Path::feed_runs) lists the maximal runs of feed
 //! blocks (the machining passes).
 
 use nalgebra::{Isometry3, Matrix4, Translation3, UnitQuaternion, Vector3};
@@ -90,19 +90,15 @@ pub struct BlockSpan {
     /// A rapid (G0) move: simulated in the air at the rapid speed, never machined.
     #[serde(default)]
     pub rapid: bool,
-}
-
-/// A machining pass of the path: a maximal run of consecutive feed blocks ([`Path::feed_runs`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct FeedRun {
-    /// Abscissa of the run start (m).
-    pub s_start: f64,
-    /// Abscissa of the run end (m).
-    pub s_end: f64,
-    /// Index of its first block in [`Path::block_spans`].
-    pub first_block: usize,
-    /// Index of its last block in [`Path::block_spans`].
-    pub last_block: usize,
+    /// Active tool (T of the last M6 before the block), if any.
+    #[serde(default)]
+    pub tool: Option<u32>,
+    /// Spindle sense during the block.
+    #[serde(default)]
+    pub spindle: Spindle,
+    /// Programmed spindle speed (rad/s), if an S word was given before.
+    #[serde(default)]
+    pub spindle_speed: Option<f64>,
 }
 
 /// Differential geometry of the path at one abscissa (world frame, derivatives w.r.t. the nominal s).
@@ -379,6 +375,9 @@ impl Path {
                 s_end: path.node_s[n1],
                 feed: b.feed,
                 rapid: !b.is_feed(),
+                tool: b.tool,
+                spindle: b.spindle,
+                spindle_speed: b.spindle_speed,
             });
         }
         path.stops = corner_nodes.iter().map(|&i| path.node_s[i]).collect();
@@ -419,37 +418,6 @@ impl Path {
     /// increasing; empty for a path of feed moves without reversal.
     pub fn stops(&self) -> &[f64] {
         &self.stops
-    }
-
-    /// The machining passes: s-ranges `(s_start, s_end)` (m) of the maximal runs of consecutive feed blocks,
-    /// with the index range of their blocks in [`Path::block_spans`], in order.
-    pub fn feed_runs(&self) -> Vec<FeedRun> {
-        let mut out: Vec<FeedRun> = Vec::new();
-        for (k, b) in self.spans.iter().enumerate() {
-            if b.rapid {
-                continue;
-            }
-            match out.last_mut() {
-                Some(r) if r.last_block + 1 == k => {
-                    r.last_block = k;
-                    r.s_end = b.s_end;
-                }
-                _ => out.push(FeedRun {
-                    s_start: b.s_start,
-                    s_end: b.s_end,
-                    first_block: k,
-                    last_block: k,
-                }),
-            }
-        }
-        out
-    }
-
-    /// Whether abscissa s lies on a rapid block (block ends belong to the feed side).
-    pub fn is_rapid_at(&self, s: f64) -> bool {
-        self.spans
-            .iter()
-            .any(|b| b.rapid && s > b.s_start && s < b.s_end)
     }
 
     /// Dominant programmed feed (m/s): the F value that covers the largest part of the path length (ties: the

@@ -74,6 +74,7 @@ impl StepLoop for Follower {
                 orientation: sp.orientation,
                 linear_velocity: sp.linear_velocity,
                 angular_velocity: sp.angular_velocity,
+                machine: sp.machine,
             };
             ep.send_step(&Message::Tcp(tcp), Role::Cutter, n, n + 1 == start.steps)?;
         }
