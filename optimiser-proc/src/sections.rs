@@ -136,22 +136,14 @@ pub fn section_metrics(
     let Some(sections) = sections.filter(|s| !s.is_empty()) else {
         return crate::metrics::stage_metrics(samples, cycle_time_s, params);
     };
-    if let [one] = sections {
-        // One pass: the pass is the whole path; its stations as the common range.
-        if slice_in(samples, one.run).len() == samples.len() {
-            let mut m =
-                crate::metrics::stage_metrics_in(samples, cycle_time_s, params, one.stations)?;
-            m.sections = vec![SectionMetrics {
-                lines: [one.lines.0, one.lines.1],
-                s_mm: station_range_mm(samples, one, params)?,
-                cord_error_um: m.cord_error_um,
-                accumulated_error_mm2: m.accumulated_error_mm2,
-                stations: m.stations,
-            }];
-            return Ok(m);
-        }
-    }
     params.validate()?;
+    if !(cycle_time_s.is_finite() && cycle_time_s >= 0.0) {
+        return Err(MetricsError::InvalidParameter {
+            name: "cycle_time_s",
+            value: cycle_time_s,
+            reason: "must be finite and >= 0",
+        });
+    }
     let mut all = StationErrors {
         spacing_m: params.station_spacing_m,
         s_m: Vec::new(),
@@ -162,29 +154,17 @@ pub fn section_metrics(
     let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
     for sec in sections {
         let part = slice_in(samples, sec.run);
-        let Some((a, b)) = cutting_interval(part) else {
-            // The pass did not cut in this run: its stations are still the error of the path there.
-            let st = station_errors_in(
-                part,
-                params.station_spacing_m,
-                sec.stations.or(Some(sec.run)),
-            )?;
-            per.push(SectionMetrics {
-                lines: [sec.lines.0, sec.lines.1],
-                s_mm: [st.s_m[0] * 1e3, st.s_m[st.len() - 1] * 1e3],
-                cord_error_um: 0.0,
-                accumulated_error_mm2: st.accumulated_m2() * 1e6,
-                stations: st.len(),
-            });
-            all.s_m.extend(st.s_m);
-            all.error_m.extend(st.error_m);
-            continue;
+        // A pass that did not cut in this run: its stations are still the error of the path there.
+        let (c, stations) = match cutting_interval(part) {
+            Some((a, b)) => {
+                t0 = t0.min(part[a].t);
+                t1 = t1.max(part[b].t);
+                (cord_error(part)?.error_m, sec.stations)
+            }
+            None => (0.0, sec.stations.or(Some(sec.run))),
         };
-        let c = cord_error(part)?.error_m;
         cord = cord.max(c);
-        t0 = t0.min(part[a].t);
-        t1 = t1.max(part[b].t);
-        let st = station_errors_in(part, params.station_spacing_m, sec.stations)?;
+        let st = station_errors_in(part, params.station_spacing_m, stations)?;
         per.push(SectionMetrics {
             lines: [sec.lines.0, sec.lines.1],
             s_mm: [st.s_m[0] * 1e3, st.s_m[st.len() - 1] * 1e3],
@@ -212,14 +192,4 @@ pub fn section_metrics(
         gains: None,
         sections: per,
     })
-}
-
-/// The s-range (mm) of the stations of a single section.
-fn station_range_mm(
-    samples: &[ErrorSample],
-    sec: &CutSection,
-    params: &MetricsParams,
-) -> Result<[f64; 2], MetricsError> {
-    let st = station_errors_in(samples, params.station_spacing_m, sec.stations)?;
-    Ok([st.s_m[0] * 1e3, st.s_m[st.len() - 1] * 1e3])
 }

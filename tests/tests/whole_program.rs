@@ -71,22 +71,12 @@ fn stepdowns_cut_the_layer_left_and_rapids_are_simulated_but_not_measured() {
     };
     let (f1, f2) = (closed(1e-3), closed(2e-3));
     for (k, run) in runs[..2].iter().enumerate() {
-        let steady: Vec<_> = recs
-            .iter()
-            .filter(|r| r.s > run.s_start && r.s < run.s_end)
-            .filter(|r| (0.010..=0.030).contains(&prog(r).x))
-            .collect();
-        assert!(
-            steady.len() > 4000,
-            "stepdown {k}: {} samples",
-            steady.len()
-        );
-        let mean = steady.iter().map(|r| r.force).sum::<Vector3<f64>>() / steady.len() as f64;
+        let (mean, n) = steady_mean(recs, run);
+        assert!(n > 4000, "stepdown {k}: {n} samples");
         println!(
-            "stepdown {}: mean force {:.1?} N over {} steps; closed form at ap = 1 mm {:.1?}, at 2 mm {:.1?}",
+            "stepdown {}: mean force {:.1?} N over {n} steps; closed form at ap = 1 mm {:.1?}, at 2 mm {:.1?}",
             k + 1,
             mean.as_slice(),
-            steady.len(),
             f1.as_slice(),
             f2.as_slice()
         );
@@ -267,4 +257,37 @@ fn a_tool_change_cuts_with_the_new_tool_at_its_spindle_speed() {
         .unwrap();
     println!("slot force period: {best} steps");
     assert!((19..=21).contains(&best), "tooth period {best} steps");
+}
+
+#[test]
+fn feed_moves_without_a_clockwise_spindle_are_refused_by_the_cutter_at_their_line() {
+    let text = std::fs::read_to_string(job("tests/jobs/two-tools.toml")).unwrap();
+    let program = std::fs::read_to_string(job("tests/jobs/two-tools.nc")).unwrap();
+    for (tag, from, to, bad) in [
+        // M4 for the slot: the first feed move after it (N125, the plunge).
+        (
+            "m4",
+            "N105 S15000 M3",
+            "N105 S15000 M4",
+            "N125 G1 Z-1. F300.",
+        ),
+        // The spindle stopped (M5 moved before the slot's plunge).
+        ("m5", "N120 G0 Z1.", "N120 G0 Z1. M5", "N125 G1 Z-1. F300."),
+    ] {
+        let dir = scratch(&format!("spindle-{tag}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let nc = program.replace(from, to);
+        assert_ne!(nc, program);
+        std::fs::write(dir.join("two-tools.nc"), &nc).unwrap();
+        std::fs::write(dir.join("job.toml"), &text).unwrap();
+        let (job, src) = job::Job::load(&dir.join("job.toml")).unwrap();
+        let e = cutter_proc::checks::check_job(&job, &src)
+            .unwrap_err()
+            .to_string();
+        let at = nc.lines().position(|l| l.starts_with(bad)).unwrap() + 1;
+        assert!(
+            e.contains(&format!("two-tools.nc:{at}: feed move")),
+            "{tag}: {e}"
+        );
+    }
 }

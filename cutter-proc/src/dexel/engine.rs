@@ -263,11 +263,8 @@ impl DexelEngine {
 
     /// Spindle angle (rad) at time t under the current speed.
     fn spindle_angle(&self, t: f64, omega: f64) -> f64 {
-        if self.t_change == 0.0 && self.phase0 == 0.0 {
-            omega * t
-        } else {
-            self.phase0 + omega * (t - self.t_change)
-        }
+        // Without a speed change (phase0 = 0, t_change = 0) this is exactly Ω·t.
+        self.phase0 + omega * (t - self.t_change)
     }
 
     /// The mechanistic model.

@@ -8,6 +8,7 @@ use trajectory::Program;
 
 use crate::schema::ToolEntry;
 use crate::source::{JobError, JobSource};
+use crate::validate::tool_geometry_fault;
 use crate::Job;
 
 /// 1-based line of `key` in the `index`-th `[[tools]]` entry of the job text (the entry's header line when
@@ -49,8 +50,8 @@ fn invalid(src: &JobSource, index: usize, key: &str, value: String, allowed: &st
     }
 }
 
-/// Range checks of every entry: T numbers 1 … 9999 and unique, the geometry as `[tool]`'s, the coefficients
-/// as `[cutting]`'s.
+/// Range checks of every entry: T numbers 1 … 9999 and unique, the geometry as `[tool]`'s
+/// ([`tool_geometry_fault`]), the coefficients as `[cutting]`'s.
 pub(crate) fn validate(tools: &[ToolEntry], src: &JobSource) -> Result<(), JobError> {
     let mut numbers = BTreeSet::new();
     for (k, t) in tools.iter().enumerate() {
@@ -72,44 +73,10 @@ pub(crate) fn validate(tools: &[ToolEntry], src: &JobSource) -> Result<(), JobEr
                 "a T number no other [[tools]] entry has",
             ));
         }
-        let range = |key: &str, v: f64, ok: bool, allowed: &str| {
-            if ok && v.is_finite() {
-                Ok(())
-            } else {
-                Err(invalid(src, k, key, v.to_string(), allowed))
-            }
-        };
-        range(
-            "diameter_mm",
-            t.diameter_mm,
-            t.diameter_mm > 0.0 && t.diameter_mm <= 100.0,
-            "0 < diameter ≤ 100 mm",
-        )?;
-        range(
-            "helix_deg",
-            t.helix_deg,
-            (0.0..60.0).contains(&t.helix_deg),
-            "0 ≤ helix < 60°",
-        )?;
-        range(
-            "flute_length_mm",
-            t.flute_length_mm,
-            t.flute_length_mm > 0.0 && t.flute_length_mm <= 300.0,
-            "0 < length ≤ 300 mm",
-        )?;
-        let sum: f64 = t.pitch_deg.iter().sum();
-        if t.pitch_deg.is_empty()
-            || t.pitch_deg.len() > 12
-            || t.pitch_deg.iter().any(|p| !(p.is_finite() && *p > 0.0))
-            || (sum - 360.0).abs() > 1e-6
+        if let Some((field, value, allowed)) =
+            tool_geometry_fault(t.diameter_mm, t.helix_deg, t.flute_length_mm, &t.pitch_deg)
         {
-            return Err(invalid(
-                src,
-                k,
-                "pitch_deg",
-                format!("{:?}", t.pitch_deg),
-                "1 to 12 pitches > 0° summing to 360°",
-            ));
+            return Err(invalid(src, k, field, value, allowed));
         }
         for (key, v, hi, unit) in [
             (

@@ -16,6 +16,15 @@ struct Range<'a> {
 
 impl Range<'_> {
     fn check(&self, src: &JobSource, v: f64) -> Result<(), JobError> {
+        if self.holds(v) {
+            Ok(())
+        } else {
+            Err(JobError::invalid(src, self.key, v, self.allowed))
+        }
+    }
+
+    /// Whether `v` is finite and inside the range.
+    fn holds(&self, v: f64) -> bool {
         let above = if self.open_lo {
             v > self.lo
         } else {
@@ -26,12 +35,56 @@ impl Range<'_> {
         } else {
             v <= self.hi
         };
-        if v.is_finite() && above && below {
-            Ok(())
-        } else {
-            Err(JobError::invalid(src, self.key, v, self.allowed))
+        v.is_finite() && above && below
+    }
+}
+
+/// The first fault of a flat end mill's geometry — (field, value, what is allowed) — shared by the job's
+/// `[tool]` and every `[[tools]]` entry: diameter, helix, flute length, then the pitch angles.
+pub(crate) fn tool_geometry_fault(
+    diameter_mm: f64,
+    helix_deg: f64,
+    flute_length_mm: f64,
+    pitch: &[f64],
+) -> Option<(&'static str, String, &'static str)> {
+    let helix = Range {
+        open_hi: true,
+        ..closed("helix_deg", 0.0, 60.0, "0 ≤ helix < 60°")
+    };
+    for (range, v) in [
+        (
+            open_closed("diameter_mm", 0.0, 100.0, "0 < diameter ≤ 100 mm"),
+            diameter_mm,
+        ),
+        (helix, helix_deg),
+        (
+            open_closed("flute_length_mm", 0.0, 300.0, "0 < length ≤ 300 mm"),
+            flute_length_mm,
+        ),
+    ] {
+        if !range.holds(v) {
+            return Some((range.key, v.to_string(), range.allowed));
         }
     }
+    if pitch.is_empty() || pitch.len() > 12 {
+        return Some(("pitch_deg", format!("{pitch:?}"), "1 to 12 flutes"));
+    }
+    if let Some((i, p)) = pitch
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !(p.is_finite() && **p > 0.0))
+    {
+        return Some(("pitch_deg", format!("{p} (flute {i})"), "pitch > 0°"));
+    }
+    let sum: f64 = pitch.iter().sum();
+    if (sum - 360.0).abs() > 1e-6 {
+        return Some((
+            "pitch_deg",
+            format!("{pitch:?} (sum {sum})"),
+            "pitches summing to 360°",
+        ));
+    }
+    None
 }
 
 /// `lo < v ≤ hi`.
@@ -77,21 +130,6 @@ impl JobFile {
                 self.simulation.dt_s,
             ),
             (
-                open_closed("tool.diameter_mm", 0.0, 100.0, "0 < diameter ≤ 100 mm"),
-                t.diameter_mm,
-            ),
-            (
-                Range {
-                    open_hi: true,
-                    ..closed("tool.helix_deg", 0.0, 60.0, "0 ≤ helix < 60°")
-                },
-                t.helix_deg,
-            ),
-            (
-                open_closed("tool.flute_length_mm", 0.0, 300.0, "0 < length ≤ 300 mm"),
-                t.flute_length_mm,
-            ),
-            (
                 open_closed(
                     "cutting.spindle_speed_rpm",
                     0.0,
@@ -112,7 +150,16 @@ impl JobFile {
         ] {
             range.check(src, v)?;
         }
-        self.validate_pitch(src)?;
+        if let Some((field, value, allowed)) =
+            tool_geometry_fault(t.diameter_mm, t.helix_deg, t.flute_length_mm, &t.pitch_deg)
+        {
+            return Err(JobError::invalid(
+                src,
+                &format!("tool.{field}"),
+                value,
+                allowed,
+            ));
+        }
         if !(1..=200).contains(&c.axial_slices) {
             return Err(JobError::invalid(
                 src,
@@ -266,39 +313,6 @@ impl JobFile {
                 "path.tool_axis",
                 format!("{:?}", self.path.tool_axis),
                 "a non-zero direction",
-            ));
-        }
-        Ok(())
-    }
-
-    /// One to twelve flutes of positive pitch, summing to 360°.
-    fn validate_pitch(&self, src: &JobSource) -> Result<(), JobError> {
-        let pitch = &self.tool.pitch_deg;
-        if pitch.is_empty() || pitch.len() > 12 {
-            return Err(JobError::invalid(
-                src,
-                "tool.pitch_deg",
-                format!("{pitch:?}"),
-                "1 to 12 flutes",
-            ));
-        }
-        for (i, p) in pitch.iter().enumerate() {
-            if !(p.is_finite() && *p > 0.0) {
-                return Err(JobError::invalid(
-                    src,
-                    "tool.pitch_deg",
-                    format!("{p} (flute {i})"),
-                    "pitch > 0°",
-                ));
-            }
-        }
-        let sum: f64 = pitch.iter().sum();
-        if (sum - 360.0).abs() > 1e-6 {
-            return Err(JobError::invalid(
-                src,
-                "tool.pitch_deg",
-                format!("{pitch:?} (sum {sum})"),
-                "pitches summing to 360°",
             ));
         }
         Ok(())

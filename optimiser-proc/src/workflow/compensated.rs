@@ -114,8 +114,9 @@ impl<T: Transport> Workflow<'_, T> {
                 "no improvement",
                 format!(
                     "no mirroring iteration lowered the accumulated error of the initial run ({a0:.5} mm², cord \
-                     {c0:.1} µm; iterations: {list}): the initial path is kept — an error dominated by the \
-                     robot's vibration rather than its static deflection is not corrected by mirroring"
+                     {c0:.1} µm; iterations: {list}): the initial path is kept (a possible cause: an error \
+                     dominated by the robot's vibration rather than its static deflection, which mirroring does not \
+                     correct)"
                 ),
             );
         }

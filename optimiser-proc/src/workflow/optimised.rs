@@ -75,12 +75,9 @@ impl<T: Transport> Workflow<'_, T> {
                 .map(|c| {
                     c.stations
                         .or_else(|| {
-                            let part: Vec<_> = recs
-                                .iter()
-                                .filter(|r| r.s >= c.run.0 && r.s <= c.run.1)
-                                .cloned()
-                                .collect();
-                            crate::compensation::cut_range(&part)
+                            let i = recs.partition_point(|r| r.s < c.run.0);
+                            let j = recs.partition_point(|r| r.s <= c.run.1);
+                            crate::compensation::cut_range(&recs[i..j.max(i)])
                         })
                         .unwrap_or((0.0, 0.0))
                 })
