@@ -26,7 +26,7 @@ def case(out, default):
         cut = [i for i, r in enumerate(rows) if r["in_cut"] == "1"]
         a, b = cut[0], cut[-1]
         mid = rows[a + (b - a) // 3 : a + 2 * (b - a) // 3]
-        m = [sum(float(r[f"error_{k}"]) for r in mid) / len(mid) for k in "xyz"]
+        m = [sum(float(r[f"error_{k}_m"]) for r in mid) / len(mid) for k in "xyz"]
         return sum(v * v for v in m) ** 0.5
     ss0, ss1 = steady(f"{out}/run_initial.csv"), steady(f"{out}/run_compensated.csv")
     import glob

@@ -3,10 +3,11 @@
 //! Floating-point values are written in Rust's shortest round-trip form, so reading back is exact.
 //!
 //! Setpoint and TCP-state rows end with the step's [`Machine`] state — `tool` (T number, 0 = the job's
-//! `[tool]`), `spindle` ([`SpindleMode`] code: 0 the job's, 1 M3, 2 M4, 3 M5) and `spindle_speed` (rad/s,
-//! 0 = the job's) — so that a standalone cutter cuts each step with the program's tool and spindle. Files
+//! `[tool]`), `spindle` ([`SpindleMode`] code: 0 the job's, 1 M3, 2 M4, 3 M5) and `spindle_speed_rad_s`
+//! (0 = the job's) — so that a standalone cutter cuts each step with the program's tool and spindle. Files
 //! written before those columns existed ([`LEGACY_SETPOINT_COLUMNS`], [`LEGACY_TCP_COLUMNS`]) are still read,
-//! every step with the job's tool and spindle.
+//! every step with the job's tool and spindle, and so are files from before the units were written into the
+//! column names (`t`, `x`, `fx`… instead of `t_s`, `x_m`, `fx_n`…; same values).
 
 use crate::messages::{Header, Machine, MillingForce, Setpoint, SpindleMode, TcpState};
 use crate::names::Role;
@@ -22,31 +23,43 @@ pub struct CsvError {
 
 macro_rules! setpoint_motion_columns {
     () => {
-        "step,t,s,feed,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,ax,ay,az,alx,aly,alz"
+        "step,t_s,s_m,feed_m_s,x_m,y_m,z_m,qx,qy,qz,qw,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s,\
+         ax_m_s2,ay_m_s2,az_m_s2,alx_rad_s2,aly_rad_s2,alz_rad_s2"
     };
 }
 macro_rules! tcp_motion_columns {
     () => {
-        "step,t,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz"
+        "step,t_s,x_m,y_m,z_m,qx,qy,qz,qw,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s"
     };
 }
 macro_rules! machine_columns {
     () => {
-        "tool,spindle,spindle_speed"
+        "tool,spindle,spindle_speed_rad_s"
     };
 }
 /// The machine-state columns that end a setpoint or TCP-state row (module doc).
 pub const MACHINE_COLUMNS: &str = machine_columns!();
-/// Column names of a setpoint file.
+/// Column names of a setpoint file (the unit ends each name: `_m`, `_m_s`, `_rad_s2`…; quaternions unitless).
 pub const SETPOINT_COLUMNS: &str = concat!(setpoint_motion_columns!(), ",", machine_columns!());
 /// Column names of a TCP-state (pose) file.
 pub const TCP_COLUMNS: &str = concat!(tcp_motion_columns!(), ",", machine_columns!());
-/// Setpoint columns of files written before the machine columns: read as the job's tool and spindle.
-pub const LEGACY_SETPOINT_COLUMNS: &str = setpoint_motion_columns!();
-/// TCP-state columns of files written before the machine columns: read as the job's tool and spindle.
-pub const LEGACY_TCP_COLUMNS: &str = tcp_motion_columns!();
 /// Column names of a milling-force file.
-pub const FORCE_COLUMNS: &str = "step,t,fx,fy,fz,mx,my,mz,in_cut,max_chip,removed_volume";
+pub const FORCE_COLUMNS: &str =
+    "step,t_s,fx_n,fy_n,fz_n,mx_nm,my_nm,mz_nm,in_cut,max_chip_m,removed_volume_m3";
+/// Setpoint columns of files written before the machine columns (and before units in the names): read as the
+/// job's tool and spindle.
+pub const LEGACY_SETPOINT_COLUMNS: &str =
+    "step,t,s,feed,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,ax,ay,az,alx,aly,alz";
+/// TCP-state columns of files written before the machine columns: read as the job's tool and spindle.
+pub const LEGACY_TCP_COLUMNS: &str = "step,t,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz";
+/// Setpoint columns of files written with the machine columns but before units in the names (same values).
+const UNITLESS_SETPOINT_COLUMNS: &str =
+    "step,t,s,feed,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,ax,ay,az,alx,aly,alz,tool,spindle,spindle_speed";
+/// TCP-state columns with the machine columns but before units in the names.
+const UNITLESS_TCP_COLUMNS: &str =
+    "step,t,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,tool,spindle,spindle_speed";
+/// Force columns before units in the names.
+const UNITLESS_FORCE_COLUMNS: &str = "step,t,fx,fy,fz,mx,my,mz,in_cut,max_chip,removed_volume";
 
 fn join(step: u64, vals: &[f64]) -> String {
     let mut s = step.to_string();
@@ -105,32 +118,38 @@ fn csv_error(file: &str, line: usize, message: String) -> CsvError {
     }
 }
 
-/// Read the numeric rows of a CSV file whose header line is `columns` or, for a file written before the machine
-/// columns, `legacy`. Gives whether the machine columns are there, and the rows (line, step, values).
+/// Read the numeric rows of a CSV file whose header line is one of `accepted` (the current header first, then
+/// those of earlier file formats with the same values), each with whether it has the machine columns. Gives
+/// whether the machine columns are there, and the rows (line, step, values).
 #[allow(clippy::type_complexity)]
 fn rows(
     file: &str,
     text: &str,
-    columns: &str,
-    legacy: &str,
+    accepted: &[(&str, bool)],
 ) -> Result<(bool, Vec<(usize, u64, Vec<f64>)>), CsvError> {
     let err = |line: usize, message: String| csv_error(file, line, message);
     let mut lines = text.lines().enumerate();
     let Some((_, head)) = lines.next() else {
         return Err(err(1, "empty file".into()));
     };
-    let with_machine = head.trim() == columns;
-    if !with_machine && head.trim() != legacy {
-        let or = match legacy == columns {
+    let Some(&(columns, with_machine)) = accepted.iter().find(|(c, _)| head.trim() == *c) else {
+        let older: Vec<String> = accepted[1..]
+            .iter()
+            .map(|(c, _)| format!("{c:?}"))
+            .collect();
+        let or = match older.is_empty() {
             true => String::new(),
-            false => format!(" (or, without the machine columns, {legacy:?})"),
+            false => format!(" (or, from an earlier version, {})", older.join(" or ")),
         };
         return Err(err(
             1,
-            format!("expected header {columns:?}{or}, found {:?}", head.trim()),
+            format!(
+                "expected header {:?}{or}, found {:?}",
+                accepted[0].0,
+                head.trim()
+            ),
         ));
-    }
-    let columns = if with_machine { columns } else { legacy };
+    };
     let n = columns.split(',').count();
     let mut out = Vec::new();
     for (i, l) in lines {
@@ -183,7 +202,7 @@ fn machine_of(file: &str, line: usize, v: &[f64]) -> Result<Machine, CsvError> {
     };
     if speed < 0.0 {
         return Err(err(format!(
-            "column spindle_speed: {speed} rad/s is negative (0 = the job's speed)"
+            "column spindle_speed_rad_s: {speed} rad/s is negative (0 = the job's speed)"
         )));
     }
     Ok(Machine {
@@ -212,7 +231,15 @@ fn a3(v: &[f64]) -> [f64; 3] {
 
 /// Parse a setpoint file ([`SETPOINT_COLUMNS`], or [`LEGACY_SETPOINT_COLUMNS`]: the job's tool and spindle).
 pub fn read_setpoints(file: &str, text: &str) -> Result<Vec<Setpoint>, CsvError> {
-    let (with_machine, r) = rows(file, text, SETPOINT_COLUMNS, LEGACY_SETPOINT_COLUMNS)?;
+    let (with_machine, r) = rows(
+        file,
+        text,
+        &[
+            (SETPOINT_COLUMNS, true),
+            (UNITLESS_SETPOINT_COLUMNS, true),
+            (LEGACY_SETPOINT_COLUMNS, false),
+        ],
+    )?;
     r.into_iter()
         .map(|(line, step, v)| {
             Ok(Setpoint {
@@ -233,7 +260,15 @@ pub fn read_setpoints(file: &str, text: &str) -> Result<Vec<Setpoint>, CsvError>
 
 /// Parse a TCP-state file ([`TCP_COLUMNS`], or [`LEGACY_TCP_COLUMNS`]: the job's tool and spindle).
 pub fn read_tcp(file: &str, text: &str) -> Result<Vec<TcpState>, CsvError> {
-    let (with_machine, r) = rows(file, text, TCP_COLUMNS, LEGACY_TCP_COLUMNS)?;
+    let (with_machine, r) = rows(
+        file,
+        text,
+        &[
+            (TCP_COLUMNS, true),
+            (UNITLESS_TCP_COLUMNS, true),
+            (LEGACY_TCP_COLUMNS, false),
+        ],
+    )?;
     r.into_iter()
         .map(|(line, step, v)| {
             Ok(TcpState {
@@ -250,7 +285,12 @@ pub fn read_tcp(file: &str, text: &str) -> Result<Vec<TcpState>, CsvError> {
 
 /// Parse a milling-force file.
 pub fn read_forces(file: &str, text: &str) -> Result<Vec<MillingForce>, CsvError> {
-    rows(file, text, FORCE_COLUMNS, FORCE_COLUMNS).map(|(_, r)| {
+    rows(
+        file,
+        text,
+        &[(FORCE_COLUMNS, true), (UNITLESS_FORCE_COLUMNS, true)],
+    )
+    .map(|(_, r)| {
         r.into_iter()
             .map(|(_, step, v)| MillingForce {
                 header: Header::new(Role::Cutter, 0, step, v[0]),
@@ -306,7 +346,7 @@ mod tests {
         let text = format!("{SETPOINT_COLUMNS}\n{}\n", setpoint_row(&sp));
         assert!(text.starts_with(concat!(
             setpoint_motion_columns!(),
-            ",tool,spindle,spindle_speed\n"
+            ",tool,spindle,spindle_speed_rad_s\n"
         )));
         assert_eq!(read_setpoints("sp.csv", &text).unwrap(), vec![sp]);
         let tcp = TcpState {
@@ -322,6 +362,37 @@ mod tests {
         };
         let text = format!("{TCP_COLUMNS}\n{}\n", tcp_row(&tcp));
         assert_eq!(read_tcp("tcp.csv", &text).unwrap(), vec![tcp]);
+    }
+
+    #[test]
+    fn files_from_before_the_units_in_the_names_read_the_same() {
+        let tcp = TcpState {
+            header: Header::new(Role::Robot, 0, 3, 3e-4),
+            position: [1.4, -0.2, 0.3],
+            orientation: [0.0, 1.0, 0.0, 0.0],
+            machine: machine(),
+            ..Default::default()
+        };
+        let row = tcp_row(&tcp);
+        let now = read_tcp("a.csv", &format!("{TCP_COLUMNS}\n{row}\n")).unwrap();
+        let old = read_tcp("b.csv", &format!("{UNITLESS_TCP_COLUMNS}\n{row}\n")).unwrap();
+        assert_eq!(now, old);
+        assert_eq!(now, vec![tcp]);
+        let f = MillingForce {
+            header: Header::new(Role::Cutter, 0, 2, 2e-4),
+            force: [1.0, -2.0, 3.5],
+            moment: [0.1, 0.2, -0.3],
+            in_cut: 1,
+            _reserved: 0,
+            max_chip_thickness: 4e-5,
+            removed_volume: 1e-12,
+        };
+        let row = force_row(&f);
+        let now = read_forces("f.csv", &format!("{FORCE_COLUMNS}\n{row}\n")).unwrap();
+        let old = read_forces("g.csv", &format!("{UNITLESS_FORCE_COLUMNS}\n{row}\n")).unwrap();
+        assert_eq!(now, old);
+        assert_eq!(now, vec![f]);
+        assert!(FORCE_COLUMNS.contains("fy_n") && SETPOINT_COLUMNS.contains("x_m,"));
     }
 
     #[test]
@@ -348,7 +419,7 @@ mod tests {
             ("1.5,1,0", "column tool: 1.5"),
             ("-1,1,0", "column tool: -1"),
             ("1,7,0", "column spindle: 7 is not a spindle mode"),
-            ("1,1,-3", "column spindle_speed: -3"),
+            ("1,1,-3", "column spindle_speed_rad_s: -3"),
         ] {
             let text = format!("{TCP_COLUMNS}\n0,0,{motion},0,0,0\n1,1e-4,{motion},{machine}\n");
             let e = read_tcp("tcp.csv", &text).unwrap_err().to_string();
@@ -358,7 +429,7 @@ mod tests {
             );
         }
         let e = read_tcp("tcp.csv", "step,t,x\n").unwrap_err().to_string();
-        assert!(e.contains("without the machine columns"), "{e}");
+        assert!(e.contains("from an earlier version"), "{e}");
     }
 
     #[test]

@@ -182,6 +182,8 @@ mod tests {
             in_cut: false,
             max_chip: 0.0,
             removed_volume: 0.0,
+            spindle_torque: 0.0,
+            spindle_power: 0.0,
         }
     }
 

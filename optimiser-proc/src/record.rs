@@ -5,7 +5,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use nalgebra::Vector3;
+use ipc_types::{Machine, MillingForce, SpindleMode, TcpState};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use crate::cosim::RunTrace;
 use crate::plan::Plan;
@@ -33,6 +34,14 @@ pub struct StepRecord {
     pub max_chip: f64,
     /// Removed volume this step (m³).
     pub removed_volume: f64,
+    /// Spindle torque the cut demands (N·m): τ = −M·z_tcp, the milling moment about the TCP (cutter-proc's
+    /// `MillingForce.moment`, the moment of the workpiece on the tool) along the tool axis z_tcp (from the
+    /// spindle toward the tip). A right-hand cutter turning clockwise seen from the spindle (M3) spins about
+    /// +z_tcp, and the cut resists it: positive while cutting.
+    pub spindle_torque: f64,
+    /// Spindle power the cut demands (W): τ·Ω with Ω the step's spindle speed (rad/s; 0 with the spindle
+    /// stopped).
+    pub spindle_power: f64,
 }
 
 impl StepRecord {
@@ -42,29 +51,59 @@ impl StepRecord {
     }
 }
 
-/// Join a plan and a run trace into records.
-pub fn records(plan: &Plan, trace: &RunTrace) -> Vec<StepRecord> {
+/// The spindle speed of a step (rad/s): the program's when it commands one, else the job's `job_speed`; 0 with
+/// the spindle stopped.
+pub fn spindle_speed(m: &Machine, job_speed: f64) -> f64 {
+    match m.spindle() {
+        SpindleMode::Stopped => 0.0,
+        SpindleMode::Clockwise | SpindleMode::CounterClockwise if m.spindle_speed > 0.0 => {
+            m.spindle_speed
+        }
+        _ => job_speed,
+    }
+}
+
+/// Spindle torque (N·m) and power (W) of a step ([`StepRecord::spindle_torque`]): the moment `f.moment` along
+/// the tool axis of the actual TCP pose, at the spindle speed of the step.
+pub fn spindle_load(tcp: &TcpState, f: &MillingForce, job_speed: f64) -> (f64, f64) {
+    let [x, y, z, w] = tcp.orientation;
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
+    let axis = q * Vector3::z();
+    let torque = -Vector3::from(f.moment).dot(&axis);
+    (torque, torque * spindle_speed(&tcp.machine, job_speed))
+}
+
+/// Join a plan and a run trace into records; `job_speed` is the job's spindle speed (rad/s), used where the
+/// program commands none.
+pub fn records(plan: &Plan, trace: &RunTrace, job_speed: f64) -> Vec<StepRecord> {
     plan.setpoints
         .iter()
         .zip(&plan.nominal)
         .zip(trace.tcp.iter().zip(&trace.force))
-        .map(|((sp, nom), (tcp, f))| StepRecord {
-            t: sp.header.time,
-            s: sp.s,
-            feed: sp.feed,
-            nominal: *nom,
-            commanded: Vector3::from(sp.position),
-            actual: Vector3::from(tcp.position),
-            force: Vector3::from(f.force),
-            in_cut: f.in_cut != 0,
-            max_chip: f.max_chip_thickness,
-            removed_volume: f.removed_volume,
+        .map(|((sp, nom), (tcp, f))| {
+            let (spindle_torque, spindle_power) = spindle_load(tcp, f, job_speed);
+            StepRecord {
+                t: sp.header.time,
+                s: sp.s,
+                feed: sp.feed,
+                nominal: *nom,
+                commanded: Vector3::from(sp.position),
+                actual: Vector3::from(tcp.position),
+                force: Vector3::from(f.force),
+                in_cut: f.in_cut != 0,
+                max_chip: f.max_chip_thickness,
+                removed_volume: f.removed_volume,
+                spindle_torque,
+                spindle_power,
+            }
         })
         .collect()
 }
 
-/// Column names of the per-run CSV.
-const RUN_COLUMNS: &str = "t,s,feed,nominal_x,nominal_y,nominal_z,commanded_x,commanded_y,commanded_z,actual_x,actual_y,actual_z,error_x,error_y,error_z,error_norm,force_x,force_y,force_z,in_cut,max_chip,removed_volume";
+/// Column names of the per-run CSV (SI; the unit ends each name).
+pub const RUN_COLUMNS: &str = "t_s,s_m,feed_m_s,nominal_x_m,nominal_y_m,nominal_z_m,commanded_x_m,commanded_y_m,\
+     commanded_z_m,actual_x_m,actual_y_m,actual_z_m,error_x_m,error_y_m,error_z_m,error_norm_m,force_x_n,force_y_n,\
+     force_z_n,in_cut,max_chip_m,removed_volume_m3,spindle_torque_nm,spindle_power_w";
 
 /// The per-run CSV text (SI units; shortest round-trip float format, so equal runs give equal bytes).
 pub fn run_csv(recs: &[StepRecord]) -> String {
@@ -111,7 +150,11 @@ pub fn run_csv_every(recs: &[StepRecord], every: usize) -> String {
             }
             let _ = write!(s, "{x}");
         }
-        let _ = writeln!(s, ",{},{},{}", r.in_cut as u8, r.max_chip, r.removed_volume);
+        let _ = writeln!(
+            s,
+            ",{},{},{},{},{}",
+            r.in_cut as u8, r.max_chip, r.removed_volume, r.spindle_torque, r.spindle_power
+        );
     }
     s
 }

@@ -131,6 +131,8 @@ mod tests {
                     in_cut: t > 0.1,
                     max_chip: 0.0,
                     removed_volume: 0.0,
+                    spindle_torque: 0.0,
+                    spindle_power: 0.0,
                 }
             })
             .collect()

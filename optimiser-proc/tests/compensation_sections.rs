@@ -33,6 +33,8 @@ fn rec(t: f64, s: f64, e: Vector3<f64>) -> StepRecord {
         in_cut: true,
         max_chip: 0.0,
         removed_volume: 0.0,
+        spindle_torque: 0.0,
+        spindle_power: 0.0,
     }
 }
 

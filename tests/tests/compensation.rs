@@ -59,7 +59,7 @@ fn steady_state_error(path: &std::path::Path) -> f64 {
     let text = std::fs::read_to_string(path).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let (ex, cut) = (col("error_x"), col("in_cut"));
+    let (ex, cut) = (col("error_x_m"), col("in_cut"));
     let rows: Vec<Vec<f64>> = text
         .lines()
         .skip(1)

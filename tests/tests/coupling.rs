@@ -87,7 +87,7 @@ fn a_b_three_processes_end_to_end_and_bit_identical_to_inproc() {
     // The tool cut: forces and removed volume are non-zero in the middle of the pass.
     let header: Vec<&str> = iox_csv.lines().next().unwrap().split(',').collect();
     let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let (fy, cut, vol) = (col("force_y"), col("in_cut"), col("removed_volume"));
+    let (fy, cut, vol) = (col("force_y_n"), col("in_cut"), col("removed_volume_m3"));
     let rows: Vec<Vec<f64>> = iox_csv
         .lines()
         .skip(1)
@@ -137,7 +137,7 @@ fn c_launcher_swaps_the_cutter() {
     assert_eq!(code(&o), Some(0), "{}", stderr(&o));
     let csv = results_csv(&out);
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let fy = header.iter().position(|h| *h == "force_y").unwrap();
+    let fy = header.iter().position(|h| *h == "force_y_n").unwrap();
     for line in csv.lines().skip(1) {
         assert_eq!(
             line.split(',').nth(fy),

@@ -572,7 +572,7 @@ fn chosen_levels_are_the_commanded_feed_of_the_optimised_run() {
         levels.iter().any(|l| (l - V).abs() > 1e-3 * V),
         "a level other than the nominal feed was chosen: {levels:?}"
     );
-    let rows = csv_columns(&r.out_w.join("run_optimised.csv"), &["s", "feed"]);
+    let rows = csv_columns(&r.out_w.join("run_optimised.csv"), &["s_m", "feed_m_s"]);
     let length = 26e-3;
     let (_, d_ramp) = blend(0.0, V);
     let eps = 1e-8;

@@ -75,7 +75,7 @@ fn constant_force_through_the_coupling_matches_the_analysed_deflection() {
     let csv = std::fs::read_to_string(out.join("run_initial.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let (t, ex) = (col("t"), col("error_x"));
+    let (t, ex) = (col("t_s"), col("error_x_m"));
     let rows: Vec<Vec<f64>> = csv
         .lines()
         .skip(1)

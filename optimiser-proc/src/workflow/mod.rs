@@ -277,7 +277,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
         let t0 = Instant::now();
         let trace = self.cosim.run(&plan.setpoints, plan.dt, |_| {})?;
         let wall_s = t0.elapsed().as_secs_f64();
-        let recs = records(&plan, &trace);
+        let recs = records(&plan, &trace, self.job.spindle_speed());
         self.last_tcp = trace.tcp;
         Ok((plan, recs, wall_s))
     }
