@@ -241,10 +241,10 @@ if [ "$check" = 0 ] && [ "$status" -eq 0 ] && [ -f "$out/final_tcp.csv" ]; then
         --out "$out/final_forces.csv" --stl "$out/part.stl" 2> >(sed -u "s/^/part     | /" >&2) || {
         echo "cosim.sh: the machined part (part.stl) could not be written" >&2; status=1; }
 fi
-# The robot program of the corrected trajectory (robot/joints.csv, robot/corrected.val3; README "A robot program").
+# The robot programs of the corrected trajectory (robot/joints.csv, robot/corrected.val3, robot/corrected.mod; README "A robot program").
 [ "$check" = 0 ] && [ "$status" -eq 0 ] && [ -f "$out/corrected_setpoints.csv" ] && { "$bin/robot-proc" export --job "$job" \
     --setpoints "$out/corrected_setpoints.csv" --out "$out/robot" || echo "cosim.sh: warning: no robot program (robot/)" >&2; }
-[ "$check" = 0 ] && add_to_manifest part.stl final_forces.csv robot/joints.csv robot/corrected.val3
+[ "$check" = 0 ] && add_to_manifest part.stl final_forces.csv robot/joints.csv robot/corrected.val3 robot/corrected.mod
 # The filters end when their process's stderr closes: let them flush before returning.
 for f in "${filters[@]}"; do wait "$f" 2> /dev/null; done
 exit "$status"

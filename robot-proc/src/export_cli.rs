@@ -1,7 +1,8 @@
 //! `robot-proc export`: the corrected commanded trajectory (`corrected_setpoints.csv`) as a robot program
 //! (`robot_proc::export`): `joints.csv` (every setpoint by the TX200's IK, followed continuously from the
-//! job's reference configuration, with Stäubli's configuration flags) and `corrected.val3` (a VAL3
-//! application in readable form: data `fJob`, `tTool`, `mDesc[]`, `jStart`, `pPoint[]`, then `start()`).
+//! job's reference configuration, with Stäubli's configuration flags), `corrected.val3` (a VAL3
+//! application in readable form: data `fJob`, `tTool`, `mDesc[]`, `jStart`, `pPoint[]`, then `start()`) and
+//! `corrected.mod` (an ABB RAPID module, `robot_proc::export_rapid`); `--language` picks the programs.
 //!
 //! `corrected.val3`, line by line (the README's "A robot program"): `frame NAME = {x, y, z, rx, ry, rz}`,
 //! `tool NAME = {…}`, `mdesc NAME = {field value, …}`, `joint NAME = {q1, …, q6}`,
@@ -14,8 +15,22 @@ use clap::Args;
 use ipc_types::csv::read_setpoints;
 use ipc_types::exit_code;
 use job::{pose_from_wire, Job};
-use robot_proc::export::{follow_ik, joint_csv, val3_program, ExportStep, Val3Settings};
+use robot_proc::export::{follow_ik, joint_csv, val3_program, Config, ExportStep, Val3Settings};
+use robot_proc::export_rapid::{rapid_program, RapidSettings, ToolLoad};
+use robot_proc::flexible::model::TX200_TOML;
+use robot_proc::flexible::params::parse_model_file;
 use robot_proc::setup::kinematics_from_job;
+
+/// Robot languages `robot-proc export` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Language {
+    /// Stäubli VAL3 (`corrected.val3`).
+    Val3,
+    /// ABB RAPID (`corrected.mod`).
+    Rapid,
+    /// Both.
+    All,
+}
 
 /// Options of `robot-proc export`.
 #[derive(Debug, Args)]
@@ -27,15 +42,18 @@ pub struct ExportArgs {
     /// Commanded setpoints (CSV of `optimiser-proc`, e.g. results/corrected_setpoints.csv).
     #[arg(long)]
     pub setpoints: PathBuf,
-    /// Folder to write joints.csv and corrected.val3 into (created).
+    /// Folder to write joints.csv, corrected.val3 and corrected.mod into (created).
     #[arg(long)]
     pub out: PathBuf,
-    /// Path tolerance of the VAL3 program (µm): half for the decimation, half for the blending.
+    /// Path tolerance of the robot programs (µm): half for the decimation, half for the blending.
     #[arg(long, default_value_t = 5.0)]
     pub tolerance_um: f64,
-    /// Orientation tolerance between the VAL3 points (deg).
+    /// Orientation tolerance between the VAL3 / RAPID points (deg).
     #[arg(long, default_value_t = 0.01)]
     pub angle_tolerance_deg: f64,
+    /// Robot program(s) to write beside joints.csv: val3 (corrected.val3), rapid (corrected.mod) or all.
+    #[arg(long, value_enum, default_value_t = Language::All)]
+    pub language: Language,
 }
 
 fn bad(msg: impl std::fmt::Display) -> i32 {
@@ -113,26 +131,62 @@ pub fn run(a: &ExportArgs) -> i32 {
         ),
         ..Val3Settings::default()
     };
-    let prog = match val3_program(&kin, &steps, &q, &set) {
-        Ok(p) => p,
-        Err(c) => {
-            return bad(format!(
-                "{file}:{}: the robot's configuration changes from {{{}}} to {{{}}} along the path (a VAL3 linear move cannot change it): choose robot.reference_configuration_deg in {} or the placement so that it does not",
-                steps[c.step].line,
-                c.from,
-                c.to,
-                a.job.display()
-            ))
-        }
+    let changes = |lang: &str, step: usize, from: Config, to: Config| {
+        bad(format!(
+            "{file}:{}: the robot's configuration changes from {{{from}}} to {{{to}}} along the path (a {lang} linear move cannot change it): choose robot.reference_configuration_deg in {} or the placement so that it does not",
+            steps[step].line,
+            a.job.display()
+        ))
     };
+    let mut files = vec![("joints.csv", joint_csv(&kin, &steps, &q))];
+    let mut said = Vec::new();
+    if a.language != Language::Rapid {
+        let prog = match val3_program(&kin, &steps, &q, &set) {
+            Ok(p) => p,
+            Err(c) => return changes("VAL3", c.step, c.from, c.to),
+        };
+        said.push(format!(
+            "{} VAL3 points (largest distance to the polyline {:.3} µm)",
+            prog.kept.len(),
+            prog.deviation * 1e6
+        ));
+        files.push(("corrected.val3", prog.text));
+    }
+    if a.language != Language::Val3 {
+        let load = match parse_model_file(TX200_TOML, "models/tx200.toml") {
+            Ok(m) => ToolLoad {
+                mass: m.payload.mass_kg,
+                com: m.payload.com_mm.map(|x| x * 1e-3),
+                inertia: m.payload.inertia_kg_m2,
+            },
+            Err(e) => {
+                eprintln!("robot-proc: error: {e}");
+                return exit_code::RUN_FAILED;
+            }
+        };
+        let rset = RapidSettings {
+            tolerance: set.tolerance,
+            angle_tolerance: set.angle_tolerance,
+            approach_speed: 0.05,
+            load,
+            source: set.source.clone(),
+        };
+        let prog = match rapid_program(&kin, &steps, &q, &rset) {
+            Ok(p) => p,
+            Err(c) => return changes("RAPID", c.step, c.from, c.to),
+        };
+        said.push(format!(
+            "{} RAPID points (largest distance to the polyline {:.3} µm)",
+            prog.kept.len(),
+            prog.deviation * 1e6
+        ));
+        files.push(("corrected.mod", prog.text));
+    }
     if let Err(e) = std::fs::create_dir_all(&a.out) {
         eprintln!("robot-proc: error: cannot create {}: {e}", a.out.display());
         return exit_code::RUN_FAILED;
     }
-    for (name, body) in [
-        ("joints.csv", joint_csv(&kin, &steps, &q)),
-        ("corrected.val3", prog.text),
-    ] {
+    for (name, body) in files {
         let p = a.out.join(name);
         if let Err(e) = std::fs::write(&p, body) {
             eprintln!("robot-proc: error: cannot write {}: {e}", p.display());
@@ -140,10 +194,9 @@ pub fn run(a: &ExportArgs) -> i32 {
         }
     }
     eprintln!(
-        "robot-proc export: {} setpoints → {} VAL3 points (largest distance to the polyline {:.3} µm), {}",
+        "robot-proc export: {} setpoints → {}, {}",
         steps.len(),
-        prog.kept.len(),
-        prog.deviation * 1e6,
+        said.join(", "),
         a.out.display()
     );
     exit_code::OK

@@ -15,6 +15,7 @@ pub mod chatter;
 pub mod checks;
 pub mod error;
 pub mod export;
+pub mod export_rapid;
 pub mod flexible;
 pub mod gravity;
 pub mod identify;

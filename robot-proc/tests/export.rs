@@ -2,7 +2,9 @@
 //! parses with a reader of its own, its points stay within the stated tolerance of every setpoint (max
 //! distance to the decimated polyline), their frame, Rx-Ry-Rz angles and configuration flags agree with the FK
 //! of the IK solution, and the joint CSV round-trips (FK of its joints = the setpoint poses within 1e-9 m);
-//! bad inputs are located (file:line) with exit 2.
+//! bad inputs are located (file:line) with exit 2. The RAPID module alike: a reader of its own (numbers read
+//! in single precision, as the controller stores them), points within the tolerance, FK through the work object,
+//! confdata from the joint solution, cfx = the geometric branch of every IK solution.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -368,4 +370,322 @@ fn bad_inputs_are_located_with_exit_2() {
     let o = export(&sp, &dir.join("o3"), &["--tolerance-um", "0"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--tolerance-um"));
+}
+
+/// What the reader finds in a `corrected.mod`: the data declarations by type and name (their bracketed value
+/// as nested lists of numbers and words), and the moves of `main()`.
+#[derive(Default)]
+struct Rapid {
+    data: Vec<(String, String, Value)>,
+    /// MoveL: (target, speed, zone, tool, work object).
+    moves: Vec<[String; 5]>,
+    /// Comment after each robtarget: its setpoint line.
+    lines: Vec<usize>,
+    abs_j: usize,
+}
+
+/// A RAPID aggregate: a number (as the controller stores a `num`: single precision), a word or a list.
+#[derive(Debug, Clone)]
+enum Value {
+    Num(f64),
+    Word(String),
+    List(Vec<Value>),
+}
+
+impl Value {
+    fn list(&self) -> &[Value] {
+        match self {
+            Value::List(v) => v,
+            other => panic!("not a list: {other:?}"),
+        }
+    }
+    fn num(&self) -> f64 {
+        match self {
+            Value::Num(x) => *x,
+            other => panic!("not a number: {other:?}"),
+        }
+    }
+    fn nums(&self) -> Vec<f64> {
+        self.list().iter().map(Value::num).collect()
+    }
+    fn list_word(self) -> String {
+        match self {
+            Value::Word(w) => w,
+            other => panic!("not a word: {other:?}"),
+        }
+    }
+}
+
+/// Parse one aggregate `[a, [b, c], "s", TRUE]`.
+fn aggregate(s: &str) -> Value {
+    fn parse(t: &[u8], i: &mut usize) -> Value {
+        while t[*i] == b' ' {
+            *i += 1;
+        }
+        if t[*i] == b'[' {
+            *i += 1;
+            let mut v = Vec::new();
+            loop {
+                v.push(parse(t, i));
+                while t[*i] == b' ' {
+                    *i += 1;
+                }
+                match t[*i] {
+                    b',' => *i += 1,
+                    b']' => {
+                        *i += 1;
+                        return Value::List(v);
+                    }
+                    c => panic!("unexpected {:?} at {}", c as char, *i),
+                }
+            }
+        }
+        let start = *i;
+        while *i < t.len() && !matches!(t[*i], b',' | b']') {
+            *i += 1;
+        }
+        let w = std::str::from_utf8(&t[start..*i]).unwrap().trim();
+        match w.parse::<f32>() {
+            Ok(x) => Value::Num(x as f64),
+            Err(_) => Value::Word(w.to_string()),
+        }
+    }
+    let mut i = 0;
+    let v = parse(s.as_bytes(), &mut i);
+    assert_eq!(s[i..].trim(), "", "trailing text after the aggregate: {s}");
+    v
+}
+
+/// A small reader of the RAPID module as written: `MODULE`, `!` comments, `PERS`/`CONST` declarations, `PROC
+/// main()` with `ConfL`, `SingArea`, `MoveAbsJ`, `MoveL`, `ENDPROC`, `ENDMODULE`.
+fn read_rapid(text: &str) -> Rapid {
+    let mut r = Rapid::default();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("MODULE Corrected"));
+    let (mut in_proc, mut ended) = (false, false);
+    for l in lines {
+        let (code, comment) = l.split_once('!').unwrap_or((l, ""));
+        let code = code.trim();
+        if code.is_empty() {
+            continue;
+        }
+        assert!(!ended, "text after ENDMODULE: {l}");
+        match code {
+            "PROC main()" => in_proc = true,
+            "ENDPROC" => in_proc = false,
+            "ENDMODULE" => ended = true,
+            _ if in_proc => {
+                let c = code.strip_suffix(';').expect("statement ends with ;");
+                if let Some(args) = c.strip_prefix("MoveL ") {
+                    let a: Vec<String> = args.split(',').map(|x| x.trim().to_string()).collect();
+                    assert_eq!(a.len(), 4, "{c}");
+                    let (tool, wobj) = a[3].split_once(" \\WObj:=").expect("\\WObj");
+                    r.moves.push([
+                        a[0].clone(),
+                        a[1].clone(),
+                        a[2].clone(),
+                        tool.into(),
+                        wobj.into(),
+                    ]);
+                } else if c.starts_with("MoveAbsJ jStart \\NoEOffs, vApproach, fine, tTool") {
+                    r.abs_j += 1;
+                } else {
+                    assert!(c == "ConfL \\On" || c == "SingArea \\Off", "{c}");
+                }
+            }
+            _ => {
+                let c = code.strip_suffix(';').expect("declaration ends with ;");
+                let (decl, value) = c.split_once(" := ").expect("declaration");
+                let mut w = decl.split_whitespace();
+                let (kind, ty, name) = (w.next().unwrap(), w.next().unwrap(), w.next().unwrap());
+                assert!(kind == "PERS" || kind == "CONST", "{decl}");
+                if ty == "robtarget" {
+                    let line = comment.rsplit("setpoint line ").next().unwrap().trim();
+                    r.lines.push(line.parse().unwrap());
+                }
+                r.data.push((ty.into(), name.into(), aggregate(value)));
+            }
+        }
+    }
+    assert!(ended, "ENDMODULE");
+    r
+}
+
+fn rapid_pose(v: &Value) -> Isometry3<f64> {
+    let (t, q) = (v.list()[0].nums(), v.list()[1].nums());
+    let quat = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
+    assert!((quat.norm() - 1.0).abs() < 1e-6, "unit quaternion {q:?}");
+    assert!(q[0] >= 0.0, "q1 ≥ 0: {q:?}");
+    Isometry3::from_parts(
+        Translation3::new(t[0] * 1e-3, t[1] * 1e-3, t[2] * 1e-3),
+        nalgebra::UnitQuaternion::from_quaternion(quat),
+    )
+}
+
+#[test]
+fn paper_case_rapid_within_tolerance_with_the_fk_of_its_configuration() {
+    let dir = tmp("rapid");
+    let (sp, poses) = corrected_setpoints(&dir);
+    let out = dir.join("robot");
+    let o = export(&sp, &out, &["--language", "rapid"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("corrected.val3").exists(), "--language rapid");
+    let (job, _) = Job::load(&paper_job()).unwrap();
+    let kin = kinematics_from_job(&job);
+    let jtext = std::fs::read_to_string(out.join("joints.csv")).unwrap();
+    let joints: Vec<[f64; 6]> = jtext
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            std::array::from_fn(|k| f[k + 1].parse::<f64>().unwrap().to_radians())
+        })
+        .collect();
+    let r = read_rapid(&std::fs::read_to_string(out.join("corrected.mod")).unwrap());
+    let get = |ty: &str, name: &str| {
+        r.data
+            .iter()
+            .find(|d| d.0 == ty && d.1 == name)
+            .unwrap_or_else(|| panic!("{ty} {name}"))
+            .2
+            .clone()
+    };
+    // Tool: robot.tool_offset_mm, and the bundled model's spindle (35 kg at 120 mm on the flange axis).
+    let tool = get("tooldata", "tTool");
+    assert_eq!(tool.list()[0].clone().list_word(), "TRUE");
+    let tframe = rapid_pose(&tool.list()[1]);
+    assert!((tframe.translation.vector - kin.flange_from_tcp().translation.vector).norm() < 1e-9);
+    let load = tool.list()[2].list();
+    assert_eq!(load[0].num(), 35.0);
+    assert_eq!(load[1].nums(), vec![0.0, 0.0, 120.0]);
+    // Work object: the job's world frame in the robot's base frame (the floor mount).
+    let wobj = get("wobjdata", "wJob");
+    let uframe = rapid_pose(&wobj.list()[3]);
+    let base_from_world = kin.world_from_base().inverse();
+    assert!((uframe.translation.vector - base_from_world.translation.vector).norm() < 1e-9);
+    assert!(uframe.rotation.angle_to(&base_from_world.rotation) < 1e-8);
+    // Zones: corner zones of at most half the tolerance (5 µm), orientation zone 0.01°.
+    let zone = get("zonedata", "zPath").list().to_vec();
+    assert_eq!(zone[0].clone().list_word(), "FALSE");
+    let pzone = zone[1].num();
+    assert!(
+        pzone > 0.0 && pzone <= 2.5e-3 + 1e-9,
+        "pzone_tcp {pzone} mm"
+    );
+    assert!(zone[2].num() >= pzone, "pzone_ori ≥ pzone_tcp");
+    // Points: FK of the IK solution at their setpoint, seen through the work object from the base; confdata as
+    // the manual defines it from that solution.
+    let targets: Vec<&(String, String, Value)> =
+        r.data.iter().filter(|d| d.0 == "robtarget").collect();
+    let n = targets.len();
+    assert!(n > 2 && n < poses.len() / 10, "{n} points");
+    let mut pts = Vec::new();
+    let mut kept = Vec::new();
+    for (k, (t, line)) in targets.iter().zip(&r.lines).enumerate() {
+        assert_eq!(t.1, format!("pPoint{k}"));
+        let i = line - 2;
+        kept.push(i);
+        let p = rapid_pose(&t.2);
+        let fk = kin.fk(&joints[i]);
+        // 0.1 µm of text, then single precision.
+        assert!(
+            (p.translation.vector - fk.translation.vector).norm() < 0.3e-6,
+            "line {line}"
+        );
+        assert!(p.rotation.angle_to(&fk.rotation) < 1e-6, "line {line}");
+        let in_base = uframe * p;
+        assert!(
+            (in_base.translation.vector - (base_from_world * fk).translation.vector).norm()
+                < 0.5e-6
+        );
+        let cf = t.2.list()[2].nums();
+        let q = joints[i].map(f64::to_degrees);
+        assert_eq!(
+            [cf[0], cf[1], cf[2]],
+            [q[0], q[3], q[5]].map(|x| (x / 90.0).floor()),
+            "cf1, cf4, cf6 at line {line}"
+        );
+        // cfx from the Stäubli flags of the same solution (lefty ↔ behind axis 1, enegative ↔ behind the lower
+        // arm, wnegative ↔ q5 < 0): the equivalence is pinned on every IK branch below.
+        let c = configuration(&kin, &joints[i]);
+        let cfx = 4 * (c.shoulder.as_str() == "lefty") as i32
+            + 2 * (c.elbow.as_str() == "enegative") as i32
+            + (c.wrist.as_str() == "wnegative") as i32;
+        assert_eq!(cf[3], cfx as f64, "cfx at line {line}");
+        pts.push(p.translation.vector);
+    }
+    assert_eq!(kept[0], 0);
+    assert_eq!(*kept.last().unwrap(), poses.len() - 1);
+    // Every setpoint within half the tolerance of the polyline through the points as the controller stores
+    // them; with the zones, within the tolerance.
+    let mut worst: f64 = 0.0;
+    for (k, w) in kept.windows(2).enumerate() {
+        for pose in &poses[w[0]..=w[1]] {
+            worst = worst.max(point_segment(&pose.translation.vector, &pts[k], &pts[k + 1]).0);
+        }
+    }
+    assert!(worst <= 2.5e-6, "decimation deviation {worst:e} m");
+    assert!(worst + pzone * 1e-3 <= 5e-6 + 1e-12);
+    println!(
+        "paper case (RAPID): {} setpoints → {n} points, max deviation {:.3} µm (single precision)",
+        poses.len(),
+        worst * 1e6
+    );
+    // main(): the joint move to jStart (= the first point's solution), then one MoveL per point in order with a
+    // declared speed within the feed, the zone, fine at the end.
+    assert_eq!(r.abs_j, 1);
+    let js = get("jointtarget", "jStart").list()[0].nums();
+    for k in 0..6 {
+        assert!(
+            (js[k] - joints[0][k].to_degrees()).abs() < 1e-5,
+            "jStart {js:?}"
+        );
+    }
+    assert_eq!(
+        r.moves.iter().map(|m| m[0].clone()).collect::<Vec<_>>(),
+        (1..n).map(|k| format!("pPoint{k}")).collect::<Vec<_>>()
+    );
+    for (k, m) in r.moves.iter().enumerate() {
+        let v = get("speeddata", &m[1]).nums();
+        assert!(
+            v[0] > 0.0 && v[0] <= job.feed_rate() * 1e3 + 0.1,
+            "{m:?} {v:?}"
+        );
+        assert_eq!(m[2], if k + 2 == n { "fine" } else { "zPath" }, "{m:?}");
+        assert_eq!([m[3].as_str(), m[4].as_str()], ["tTool", "wJob"]);
+    }
+    // --language val3 writes no RAPID module; a language it does not know is refused (exit 2).
+    let o = export(&sp, &dir.join("v"), &["--language", "val3"]);
+    assert!(o.status.success());
+    assert!(dir.join("v/corrected.val3").exists() && !dir.join("v/corrected.mod").exists());
+    let o = export(&sp, &dir.join("x"), &["--language", "krl"]);
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rapid_cfx_is_the_geometric_branch_of_every_ik_solution() {
+    // cfx (wrist centre behind axis 1, behind the lower arm, q5 < 0) computed from the geometry agrees with the
+    // Stäubli flags (x < 0 in joint 1's frame, sign of q3, sign of q5) on every IK branch, all eight occur.
+    use robot_proc::export_rapid::confdata;
+    let (job, _) = Job::load(&paper_job()).unwrap();
+    let kin = kinematics_from_job(&job);
+    let mut seen = HashSet::new();
+    for q in [
+        [0.3, 0.5, 1.2, 0.4, 0.7, 0.2],
+        [0.0, -0.2, 2.3, 0.1, -0.5, 0.0],
+        [-1.0, 0.1, 1.9, -0.3, 0.4, 1.0],
+    ] {
+        for s in kin.ik_all(&kin.fk(&q)).unwrap().iter() {
+            let c = configuration(&kin, s);
+            let want = 4 * (c.shoulder.as_str() == "lefty") as i32
+                + 2 * (c.elbow.as_str() == "enegative") as i32
+                + (c.wrist.as_str() == "wnegative") as i32;
+            let cf = confdata(&kin, s);
+            assert_eq!(cf.cfx, want, "{s:?} {c}");
+            assert_eq!(cf.cf1, (s[0].to_degrees() / 90.0).floor() as i32);
+            seen.insert(cf.cfx);
+        }
+    }
+    assert_eq!(seen.len(), 8, "{seen:?}");
 }
