@@ -326,6 +326,10 @@ class Batch:
                     kp, kd = where[key]
                     why = "is a folder" if os.path.isdir(p) else "not found"
                     raise self.error(kp, kd, settings[key], f"a file, relative to {self.dir} ({p} {why})")
+                if key == "model_file" and re.search(r"\s", p):
+                    kp, kd = where[key]
+                    raise self.error(kp, kd, settings[key], "a path without spaces (scripts/cosim.sh splits the "
+                                     "robot's command line at spaces)")
         if not NAME.fullmatch(name) or name in RESERVED:
             kp, kd = where.get("name", (path, display))
             raise self.error(kp, kd, name, "allowed a name of 1 to 64 of A-Z a-z 0-9 _ . - (first a letter or "

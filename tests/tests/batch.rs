@@ -275,6 +275,24 @@ fn a_bad_batch_file_exits_2_naming_its_line_and_key() {
 }
 
 #[test]
+fn the_example_batch_lists_its_four_runs() {
+    let o = Command::new("bash")
+        .arg(root().join("scripts/batch.sh"))
+        .args(["--list"])
+        .arg(root().join("optimiser-proc/jobs/batches/paper-sweep.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let names: Vec<&str> = out.lines().filter_map(|l| l.split('\t').nth(1)).collect();
+    assert_eq!(names, ["laws-0", "laws-1", "laws-2", "laws-3"], "{out}");
+    assert!(
+        out.lines().nth(3).unwrap().contains("tx200-soft.toml"),
+        "{out}"
+    );
+}
+
+#[test]
 fn the_long_program_generator_writes_a_program_the_job_reader_takes() {
     let dir = scratch("long-program");
     let gen = |minutes: &str, out: &Path| {
