@@ -231,6 +231,65 @@ job = "tests/jobs/short.toml"
 }
 
 #[test]
+fn an_interrupted_batch_stops_every_set_and_leaves_no_shared_memory() {
+    let (dir, f) = batch_file(
+        "batch-int",
+        r#"
+[batch]
+until = "initial"
+job = "optimiser-proc/jobs/paper-case.toml"
+
+[[sweep]]
+name = "p"
+[sweep.vary]
+"simulation.dt_s" = [1e-4, 1e-4, 1e-4]
+"#
+        .replace(
+            "optimiser-proc/jobs/",
+            &format!("{}/optimiser-proc/jobs/", root().display()),
+        )
+        .as_str(),
+    );
+    let out = dir.join("out");
+    let mut cmd = Command::new("bash");
+    cmd.arg(root().join("scripts/batch.sh"))
+        .args(["--no-build", "--debug", "--jobs", "2", "--out"])
+        .arg(&out)
+        .arg(&f);
+    cmd.env(
+        "COSIM_BIN_DIR",
+        bin("robot-proc").unwrap().parent().unwrap(),
+    );
+    let child = spawn(&mut cmd).unwrap();
+    // batch.sh execs python: the batch's pid names its sets' prefixes.
+    let prefixes = [0, 1, 2].map(|k| format!("b{}-{k}", child.id()));
+    let t0 = std::time::Instant::now();
+    while leftovers(&prefixes[0]).len() < 5 || leftovers(&prefixes[1]).len() < 5 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the two sets never ran"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    signal(child.id(), "INT").unwrap();
+    let (o, _) = wait_limit(child, Duration::from_secs(60)).unwrap();
+    assert_eq!(code(&o), Some(130), "{}", stderr(&o));
+    for p in &prefixes {
+        assert!(leftovers(p).is_empty(), "{p}: {:?}", leftovers(p));
+    }
+    let idx = index(&out);
+    let status: Vec<&str> = idx["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["status"].as_str().unwrap())
+        .collect();
+    assert_eq!(status, ["interrupted", "interrupted", "pending"], "{idx}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_bad_batch_file_exits_2_naming_its_line_and_key() {
     let cases = [
         (
