@@ -1,10 +1,14 @@
 //! Cost of one flexible-robot step (IK of the setpoint + generalized-α Newton on the 30 free DOF) at the case
-//! pose, feeding along world x at the paper's nominal feed (37.5 mm/s) under a constant milling-like wrench.
+//! pose, feeding along world x at the paper's nominal feed (37.5 mm/s) under a constant milling-like wrench;
+//! and of the same step behind the controller's static gravity compensation at every setpoint (the default
+//! `robot.gravity_compensation`: one static solve of the rest pose per step more), its fixed point started
+//! from the extrapolated correction (default) or from the last one, compared in one run.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Vector3, Vector6};
 use robot_proc::flexible::dynamics::{forward_kinematics, set_state, tcp_pose};
 use robot_proc::flexible::{FlexibleData, FlexibleModel, FlexibleRobot, FreeVector};
+use robot_proc::gravity::GravityCompensated;
 use robot_proc::{RobotSimulator, TcpCommand, Wrench};
 
 fn bench_step(c: &mut Criterion) {
@@ -64,6 +68,31 @@ fn bench_step(c: &mut Criterion) {
         "mean Newton iterations per step: {:.3}",
         iterations as f64 / steps.max(1) as f64
     );
+    for (name, extrapolate) in [
+        ("gravity_every_setpoint_step_case_pose", true),
+        (
+            "gravity_every_setpoint_step_case_pose_no_extrapolation",
+            false,
+        ),
+    ] {
+        let mut robot = GravityCompensated::new(
+            Box::new(FlexibleRobot::tx200_default().expect("robot")),
+            job::GravityCompensation::EverySetpoint,
+        )
+        .with_extrapolation(extrapolate);
+        robot.start(&cmd(0), dt).expect("start");
+        let mut k = 0u64;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                k += 1;
+                if k > 100_000 {
+                    k = 1;
+                    robot.start(&cmd(0), dt).expect("restart");
+                }
+                robot.step(&cmd(k), &wrench).expect("step")
+            })
+        });
+    }
 }
 
 criterion_group!(benches, bench_step);

@@ -12,9 +12,14 @@
 //! rest(C ∘ p) = p,  found by the fixed point  C ← C + (p − rest(C ∘ p))  (rotation alike),
 //!
 //! which contracts by the sag's gradient along the pose (≈ 2·10⁻³). Three modes ([`job::GravityCompensation`]):
-//! - `every_setpoint` (default): C is solved at every setpoint, warm-started from the previous one (one or two
-//!   fixed-point iterations of a static solve per step), so with no cutting force the TCP follows its
-//!   setpoints up to the robot's inertial response; what remains is dynamics and the milling deflection. The
+//! - `every_setpoint` (default): C is solved at every setpoint, its fixed point started from the linear
+//!   extrapolation 2 C_n − C_{n−1} of the last two setpoints' corrections (the setpoints are one step apart:
+//!   C changes by ≈ 8 nm a step on the paper's pass, its second difference by ≈ 10⁻¹³ m at constant speed and
+//!   up to ≈ 10⁻¹¹ m in the ramps), so one fixed-point iteration (one static solve) meets the tolerance at
+//!   constant speed where the previous correction alone needed two (first 0.5 s of the paper case: 1.05
+//!   solves a step instead of 2.0; the TCP moves by < 2·10⁻¹⁴ m, `tests/step_cost.rs`). So with no cutting
+//!   force the TCP follows its setpoints up to the robot's inertial response; what remains is dynamics and
+//!   the milling deflection. The
 //!   correction moves along the path, so its rate is added to the commanded velocity (backward difference
 //!   over the step, v' = v + Ċ, ω' = C_R·ω + ω_C; its second derivative, ~10⁻⁵ m/s², is neglected).
 //! - `first_setpoint`: C is solved at the first setpoint only and held: the change of the sag along the path
@@ -43,6 +48,11 @@ pub struct GravityCompensated {
     mode: GravityCompensation,
     offset: Vector3<f64>,
     rotation: UnitQuaternion<f64>,
+    /// The correction at the setpoint before the last one (`None` right after `start`): with the last one it
+    /// extrapolates the next correction, the start of its fixed point.
+    previous: Option<(Vector3<f64>, UnitQuaternion<f64>)>,
+    /// Whether the fixed point starts from the extrapolated correction (default) or from the last one.
+    extrapolate: bool,
     dt: f64,
 }
 
@@ -66,8 +76,18 @@ impl GravityCompensated {
             mode,
             offset: Vector3::zeros(),
             rotation: UnitQuaternion::identity(),
+            previous: None,
+            extrapolate: true,
             dt: 1e-4,
         }
+    }
+
+    /// Start each setpoint's fixed point from the linear extrapolation of the last two corrections (`true`, the
+    /// default) or from the last correction alone (`false`, one fixed-point iteration more per step; the two
+    /// agree within the fixed point's tolerance, `tests/gravity.rs`).
+    pub fn with_extrapolation(mut self, on: bool) -> Self {
+        self.extrapolate = on;
+        self
     }
 
     /// The translation correction of the last command (m, world).
@@ -117,6 +137,7 @@ impl RobotSimulator for GravityCompensated {
     fn start(&mut self, first: &TcpCommand, dt: f64) -> Result<TcpSample, RobotError> {
         self.offset = Vector3::zeros();
         self.rotation = UnitQuaternion::identity();
+        self.previous = None;
         self.dt = dt;
         let mut s = self.inner.start(first, dt)?;
         for _ in 0..START_ITERATIONS {
@@ -134,6 +155,14 @@ impl RobotSimulator for GravityCompensated {
             return self.inner.step(&c, wrench);
         }
         let (o0, r0) = (self.offset, self.rotation);
+        if let Some((o1, r1)) = self.previous.filter(|_| self.extrapolate) {
+            // C_{n+1} ≈ 2 C_n − C_{n−1} (rotation: the last step's increment applied once more, world frame).
+            self.offset = o0 + (o0 - o1);
+            // (Renormalised: `inverse` is the conjugate, which would compound the round-off of the norm.)
+            self.rotation = (r0 * r1.inverse()) * r0;
+            self.rotation.renormalize();
+        }
+        self.previous = Some((o0, r0));
         self.solve_at(&next.pose)?;
         let mut c = self.corrected(next);
         c.linear_velocity += (self.offset - o0) / self.dt;

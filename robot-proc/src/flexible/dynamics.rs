@@ -57,9 +57,19 @@ fn joint_transform(model: &FlexibleModel, j: usize, q: f64) -> Placement {
     let cj = &model.chain[j];
     match cj.kind {
         JointKind::Revolute => {
-            let r = super::spatial::axis_angle(&cj.axis, q);
+            let rot = match cj.coordinate_axis {
+                Some(k) => {
+                    let r = super::spatial::coordinate_rotation(k, q);
+                    if cj.unrotated {
+                        r
+                    } else {
+                        cj.placement.rot * r
+                    }
+                }
+                None => cj.placement.rot * super::spatial::axis_angle(&cj.axis, q),
+            };
             Placement {
-                rot: cj.placement.rot * r,
+                rot,
                 pos: cj.placement.pos,
             }
         }
@@ -96,6 +106,25 @@ pub fn forward_kinematics(model: &FlexibleModel, data: &mut FlexibleData) {
 /// Forward pass: kinematics, body velocities and spatial accelerations at `data.q/qd/qdd`; with `gravity`
 /// the base accelerates at −g (so the accelerations include gravity, as RNEA needs).
 pub fn forward_pass(model: &FlexibleModel, data: &mut FlexibleData, gravity: bool) {
+    forward_pass_with(model, data, gravity, true);
+}
+
+/// [`forward_pass`] for new rates and accelerations at the positions of the last [`forward_kinematics`] or
+/// [`forward_pass`] (`data.q` unchanged since): the placements are reused, not recomputed (the same values).
+pub fn forward_pass_at_same_positions(
+    model: &FlexibleModel,
+    data: &mut FlexibleData,
+    gravity: bool,
+) {
+    forward_pass_with(model, data, gravity, false);
+}
+
+fn forward_pass_with(
+    model: &FlexibleModel,
+    data: &mut FlexibleData,
+    gravity: bool,
+    positions: bool,
+) {
     let base = base_placement(model);
     let mut world = base;
     let mut w = Vector3::zeros();
@@ -108,10 +137,15 @@ pub fn forward_pass(model: &FlexibleModel, data: &mut FlexibleData, gravity: boo
     };
     for j in 0..model.chain.len() {
         let cj = &model.chain[j];
-        let x = joint_transform(model, j, data.q[j]);
-        world = world.compose(&x);
-        data.joint_pose[j] = x;
-        data.world_pose[j] = world;
+        let x = if positions {
+            let x = joint_transform(model, j, data.q[j]);
+            world = world.compose(&x);
+            data.joint_pose[j] = x;
+            data.world_pose[j] = world;
+            x
+        } else {
+            data.joint_pose[j]
+        };
         let (wc, vc) = x.motion_to_child(&w, &v);
         let (awc, avc) = x.motion_to_child(&aw, &av);
         let (qd, qdd) = (data.qd[j], data.qdd[j]);

@@ -68,6 +68,38 @@ pub struct ChainJoint {
     pub coord: Coordinate,
     /// Rigid body fixed to the child frame (zero for massless virtual joints).
     pub inertia: BodyInertia,
+    /// For a revolute joint about a coordinate axis of its frame (`axis` exactly x, y or z: every actuated
+    /// and virtual joint), that axis (0, 1, 2): its rotation is the elementary one, built from sin q and
+    /// cos q directly (the same values as Rodrigues' formula, fewer operations); `None` otherwise.
+    pub coordinate_axis: Option<usize>,
+    /// Whether `placement.rot` is the identity (every free joint), so the joint's rotation is its own.
+    pub unrotated: bool,
+}
+
+impl ChainJoint {
+    fn new(
+        placement: Placement,
+        kind: JointKind,
+        axis: Vector3<f64>,
+        coord: Coordinate,
+        inertia: BodyInertia,
+    ) -> Self {
+        let coordinate_axis = match kind {
+            JointKind::Revolute => [Vector3::x(), Vector3::y(), Vector3::z()]
+                .iter()
+                .position(|e| *e == axis),
+            JointKind::Prismatic => None,
+        };
+        Self {
+            placement,
+            kind,
+            axis,
+            coord,
+            inertia,
+            coordinate_axis,
+            unrotated: placement.rot == Matrix3::identity(),
+        }
+    }
 }
 
 /// One modified-DH row in SI (rad, m).
@@ -439,23 +471,23 @@ impl FlexibleModel {
         let mut nfree = 0usize;
         let push_free =
             |chain: &mut Vec<ChainJoint>, nfree: &mut usize, placement, kind, axis, inertia| {
-                chain.push(ChainJoint {
+                chain.push(ChainJoint::new(
                     placement,
                     kind,
                     axis,
-                    coord: Coordinate::Free(*nfree),
+                    Coordinate::Free(*nfree),
                     inertia,
-                });
+                ));
                 *nfree += 1;
             };
         for i in 0..N_ACT {
-            chain.push(ChainJoint {
-                placement: next_placement,
-                kind: JointKind::Revolute,
-                axis: Vector3::z(),
-                coord: Coordinate::Actuated(i),
-                inertia: BodyInertia::zero(),
-            });
+            chain.push(ChainJoint::new(
+                next_placement,
+                JointKind::Revolute,
+                Vector3::z(),
+                Coordinate::Actuated(i),
+                BodyInertia::zero(),
+            ));
             let base = nfree;
             push_free(
                 &mut chain,

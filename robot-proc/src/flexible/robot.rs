@@ -11,8 +11,9 @@ use nalgebra::{Cholesky, Const, Isometry3, Matrix6, Vector6};
 
 use super::data::FlexibleData;
 use super::dynamics::{
-    compute_tcp_jacobian, forward_kinematics, forward_pass, gravity_energy, kinetic_energy,
-    rotation_error, set_state, tcp_acceleration, tcp_placement, tcp_pose, tcp_velocity,
+    compute_tcp_jacobian, forward_kinematics, forward_pass, forward_pass_at_same_positions,
+    gravity_energy, kinetic_energy, rotation_error, set_state, tcp_acceleration, tcp_placement,
+    tcp_pose, tcp_velocity,
 };
 use super::integrator::{
     consistent_acceleration, gen_alpha_step, iteration_matrix, FreeState, GenAlphaCoefficients,
@@ -70,6 +71,19 @@ impl RigidIk {
         pose: &Isometry3<f64>,
         q_ref: &Vector6<f64>,
     ) -> Result<Vector6<f64>, RobotError> {
+        self.solve_at(model, data, pose, q_ref).map(|(q, _)| q)
+    }
+
+    /// [`RigidIk::solve`], and whether `data` holds the undeformed chain at rest at the returned angles
+    /// ([`set_state`] with zero rates and deformation, then [`forward_kinematics`]), as the last check of the
+    /// Newton refinement leaves it when it converges.
+    fn solve_at(
+        &self,
+        model: &FlexibleModel,
+        data: &mut FlexibleData,
+        pose: &Isometry3<f64>,
+        q_ref: &Vector6<f64>,
+    ) -> Result<(Vector6<f64>, bool), RobotError> {
         let mut q = match &self.analytic {
             Some(k) => Vector6::from(k.ik_nearest(pose, &(*q_ref).into())?),
             None => *q_ref,
@@ -97,7 +111,7 @@ impl RigidIk {
                 .copy_from(&rotation_error(&target_r, &now.rot));
             err = e.amax();
             if err < IK_TOLERANCE {
-                return self.check_limits(model, pose, q);
+                return self.check_limits(model, pose, q).map(|q| (q, true));
             }
             compute_tcp_jacobian(model, data);
             let ja = actuated_jacobian(model, data);
@@ -108,7 +122,7 @@ impl RigidIk {
             q += dq;
         }
         if err < IK_ACCEPT {
-            return self.check_limits(model, pose, q);
+            return self.check_limits(model, pose, q).map(|q| (q, false));
         }
         Err(RobotError::Unreachable {
             pose: format_pose(pose),
@@ -145,19 +159,21 @@ impl RigidIk {
         cmd: &TcpCommand,
         q_ref: &Vector6<f64>,
     ) -> Result<ActuatedMotion, RobotError> {
-        let q = self.solve(model, data, &cmd.pose, q_ref)?;
+        let (q, at_q) = self.solve_at(model, data, &cmd.pose, q_ref)?;
         let z = FreeVector::zeros();
-        set_state(
-            model,
-            data,
-            &q,
-            &Vector6::zeros(),
-            &Vector6::zeros(),
-            &z,
-            &z,
-            &z,
-        );
-        forward_kinematics(model, data);
+        if !at_q {
+            set_state(
+                model,
+                data,
+                &q,
+                &Vector6::zeros(),
+                &Vector6::zeros(),
+                &z,
+                &z,
+                &z,
+            );
+            forward_kinematics(model, data);
+        }
         compute_tcp_jacobian(model, data);
         let lu = actuated_jacobian(model, data).lu();
         let mut v = Vector6::zeros();
@@ -169,7 +185,7 @@ impl RigidIk {
         };
         let qd = lu.solve(&v).ok_or_else(singular)?;
         set_state(model, data, &q, &qd, &Vector6::zeros(), &z, &z, &z);
-        forward_pass(model, data, false);
+        forward_pass_at_same_positions(model, data, false);
         let (bl, ba) = tcp_acceleration(model, data);
         let mut acc = Vector6::zeros();
         acc.fixed_rows_mut::<3>(0)

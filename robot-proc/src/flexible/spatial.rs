@@ -92,6 +92,20 @@ pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     Matrix3::identity() + k * s + k * k * (1.0 - c)
 }
 
+/// [`axis_angle`] about coordinate axis `k` (0 = x, 1 = y, 2 = z), written out: the elementary rotation with
+/// exactly the entries Rodrigues' formula rounds to (its diagonal 1 − (1 − cos), its zeros and ones exact),
+/// without its two matrix products.
+#[inline]
+pub fn coordinate_rotation(k: usize, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    let c1 = 1.0 - (1.0 - c);
+    match k {
+        0 => Matrix3::new(1.0, 0.0, 0.0, 0.0, c1, -s, 0.0, s, c1),
+        1 => Matrix3::new(c1, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c1),
+        _ => Matrix3::new(c1, -s, 0.0, s, c1, 0.0, 0.0, 0.0, 1.0),
+    }
+}
+
 /// Rigid-body inertia about a body frame origin: mass, first moment `m c` and rotational inertia about the origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyInertia {

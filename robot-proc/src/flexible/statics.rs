@@ -113,14 +113,28 @@ pub fn static_equilibrium(
 /// configurations — the controller's static model evaluated at every setpoint of a path
 /// ([`crate::gravity::GravityCompensated`]). Modified Newton on the same residual as [`static_equilibrium`]: the
 /// tangent of an earlier configuration is kept (refreshed when a solve needs more than three iterations), and
-/// each solve starts from the previous solution, so a step of a few µm along the path converges in one or two
-/// residual evaluations. Its own workspace: the dynamic state of the robot is not touched.
+/// each solve starts from the secant prediction of the last two solutions, x ≈ x_n + λ (x_n − x_{n−1}) with λ
+/// the projection of q − q_n on q_n − q_{n−1} (x is smooth in q; along a path the configurations advance by
+/// nearly equal steps, so the prediction error is the second difference of x, and a step of a few µm along
+/// the path mostly converges in one residual evaluation instead of two or three from x_n). Its own workspace:
+/// the dynamic state of the robot is not touched.
 #[derive(Debug, Clone)]
 pub struct RestSolver {
     data: Box<FlexibleData>,
     x: FreeVector,
+    /// The joint angles of the solution `x` (`None`: `x` is a start given by [`RestSolver::reset`]).
+    q: Option<Vector6<f64>>,
+    /// The solution before `x` and its joint angles (the secant of the prediction).
+    before: Option<(Vector6<f64>, FreeVector)>,
     lu: Option<nalgebra::LU<f64, nalgebra::Const<N_FREE>, nalgebra::Const<N_FREE>>>,
+    /// Residual evaluations since construction, those of the tangent refreshes included.
+    residuals: u64,
+    /// Whether a solve starts from the secant prediction (default) or from the last solution.
+    secant: bool,
 }
+
+/// Largest |λ| of the secant prediction: farther, the solve starts from the last solution.
+const MAX_EXTRAPOLATION: f64 = 4.0;
 
 impl RestSolver {
     /// A solver for `model`, starting from the undeformed state.
@@ -128,14 +142,49 @@ impl RestSolver {
         Self {
             data: Box::new(FlexibleData::new(model)),
             x: FreeVector::zeros(),
+            q: None,
+            before: None,
             lu: None,
+            residuals: 0,
+            secant: true,
         }
     }
 
-    /// Start the next solve from `x` and forget the tangent.
+    /// Start each solve from the secant prediction (`true`, the default) or from the last solution alone
+    /// (`false`; both converge to the same tolerance, `tests/step_cost.rs`).
+    pub fn with_secant(mut self, on: bool) -> Self {
+        self.secant = on;
+        self
+    }
+
+    /// Residual evaluations (each one RNEA pass) of every solve since construction, the 2·30 of each tangent
+    /// refresh included (the cost measure of `tests/step_cost.rs`).
+    pub fn residual_evaluations(&self) -> u64 {
+        self.residuals
+    }
+
+    /// Start the next solve from `x` and forget the tangent and the earlier solutions.
     pub fn reset(&mut self, x: &FreeVector) {
         self.x = *x;
+        self.q = None;
+        self.before = None;
         self.lu = None;
+    }
+
+    /// The start of the solve at `q`: the secant prediction from the last two solutions (struct doc), else the
+    /// last solution.
+    fn predict(&self, q: &Vector6<f64>) -> FreeVector {
+        if let (true, Some(qn), Some((q1, x1))) = (self.secant, self.q, self.before) {
+            let dq = qn - q1;
+            let n2 = dq.norm_squared();
+            if n2 > 0.0 {
+                let lambda = (q - qn).dot(&dq) / n2;
+                if lambda.abs() <= MAX_EXTRAPOLATION {
+                    return self.x + (self.x - x1) * lambda;
+                }
+            }
+        }
+        self.x
     }
 
     /// The workspace (for the inverse kinematics that precedes a solve).
@@ -154,11 +203,15 @@ impl RestSolver {
     ) -> Result<FreeVector, RobotError> {
         let act = ActuatedMotion::at_rest(*q);
         let (z, w) = (FreeVector::zeros(), Wrench::default());
+        let last = self.q.map(|qn| (qn, self.x));
+        self.x = self.predict(q);
         for it in 0..max_iterations {
             if self.lu.is_none() || it == 3 {
                 self.lu = Some(static_tangent(model, &mut self.data, &act, &self.x, &w).lu());
+                self.residuals += 2 * N_FREE as u64;
             }
             let r = residual(model, &mut self.data, &act, &self.x, &z, &z, &w);
+            self.residuals += 1;
             let dx = self
                 .lu
                 .as_ref()
@@ -172,10 +225,14 @@ impl RestSolver {
                 break;
             }
             if dx.amax() <= tolerance {
+                self.before = last;
+                self.q = Some(*q);
                 return Ok(self.x);
             }
         }
         self.lu = None;
+        self.q = None;
+        self.before = None;
         Err(RobotError::Integration {
             step: 0,
             reason: format!("static sag did not converge in {max_iterations} iterations"),
