@@ -33,12 +33,14 @@ use nalgebra::Vector3;
 use super::engine::DexelEngine;
 use super::frame::{chord, Frame};
 
-/// Restrict [lo, hi] to α + β·s ≥ 0.
+/// Restrict the bounds [lo, hi] to α + β·s ≥ 0: raise `lo` or lower `hi`, or close the range (`open` =
+/// false) when no s satisfies it. A range is then clipped by the bounds (lo.max, hi.min: exact, so the order
+/// of the restrictions does not matter).
 #[inline]
-fn clip_ge(lo: &mut f64, hi: &mut f64, alpha: f64, beta: f64) {
+fn bound_ge(lo: &mut f64, hi: &mut f64, open: &mut bool, alpha: f64, beta: f64) {
     if beta.abs() < 1e-15 {
         if alpha < 0.0 {
-            *hi = *lo;
+            *open = false;
         }
     } else if beta > 0.0 {
         *lo = lo.max(-alpha / beta);
@@ -47,13 +49,31 @@ fn clip_ge(lo: &mut f64, hi: &mut f64, alpha: f64, beta: f64) {
     }
 }
 
-/// Extent along one world axis of {r·(cos ψ·x + sin ψ·y) : ψ ∈ [ψ0, ψ1], r ∈ [r0, r1]} given x, y components.
-fn sector_extent(xc: f64, yc: f64, psi0: f64, psi1: f64, r0: f64, r1: f64) -> (f64, f64) {
-    let amp = (xc * xc + yc * yc).sqrt();
+/// The world axis' components along the tool's x and y axes as an amplitude and a phase:
+/// cos ψ·x + sin ψ·y = amp·cos(ψ − γ) along that axis ([`sector_extent`]).
+#[derive(Debug, Clone, Copy)]
+struct AxisPhase {
+    amp: f64,
+    gamma: f64,
+}
+
+impl AxisPhase {
+    /// From the components x, y (the same along a whole sweep: computed once per axis).
+    fn new(xc: f64, yc: f64) -> Self {
+        Self {
+            amp: (xc * xc + yc * yc).sqrt(),
+            gamma: yc.atan2(xc),
+        }
+    }
+}
+
+/// Extent along one world axis of {r·(cos ψ·x + sin ψ·y) : ψ ∈ [ψ0, ψ1], r ∈ [r0, r1]} given the axis'
+/// x, y components as [`AxisPhase`].
+fn sector_extent(ax: &AxisPhase, psi0: f64, psi1: f64, r0: f64, r1: f64) -> (f64, f64) {
+    let AxisPhase { amp, gamma } = *ax;
     let (cmin, cmax) = if psi1 - psi0 >= TAU {
         (-amp, amp)
     } else {
-        let gamma = yc.atan2(xc);
         let f = |p: f64| amp * (p - gamma).cos();
         let (mut lo, mut hi) = (f(psi0).min(f(psi1)), f(psi0).max(f(psi1)));
         // interior extrema at ψ = γ + mπ
@@ -128,6 +148,7 @@ impl DexelEngine {
             return;
         }
         let a_g = f.axis[g_axis];
+        let phase = [0, 1, 2].map(|a| AxisPhase::new(f.xt[a], f.yt[a]));
         let index_range = |a: usize, lo: f64, hi: f64| -> Option<(usize, usize)> {
             let i0 = ((lo - nmin[a]) / sp[a] - 0.5).ceil().max(0.0);
             let i1 = ((hi - nmin[a]) / sp[a] - 0.5)
@@ -156,7 +177,7 @@ impl DexelEngine {
                 for j in 0..m.n_flutes() {
                     let psi0 = th0 + m.flute_offset(j) - kh * u_r - eps;
                     let psi1 = th1 + m.flute_offset(j) - kh * u_r;
-                    let (lo, hi) = sector_extent(f.xt[pa], f.yt[pa], psi0, psi1, r_in, radius);
+                    let (lo, hi) = sector_extent(&phase[pa], psi0, psi1, r_in, radius);
                     let margin = sp[pa];
                     let Some((i0, i1)) =
                         index_range(pa, centre[pa] + lo - margin, centre[pa] + hi + margin)
@@ -174,10 +195,21 @@ impl DexelEngine {
                         let Some((mut lo, mut hi)) = chord(&d0, &e, &f.axis, radius) else {
                             continue;
                         };
+                        // the ray within the stock, the wedge and 0 ≤ u(s) = −d0·a − s·a_g ≤ L: bounds that
+                        // do not depend on the endpoints' per-angle shift below
+                        let (mut lo_b, mut hi_b, mut open) = (0.0f64, ext[g], true);
+                        bound_ge(&mut lo_b, &mut hi_b, &mut open, d0.dot(&t0), t0[g]);
+                        bound_ge(&mut lo_b, &mut hi_b, &mut open, -d0.dot(&t1), -t1[g]);
+                        let da = d0.dot(&f.axis);
+                        bound_ge(&mut lo_b, &mut hi_b, &mut open, -da, -f.axis[g]);
+                        bound_ge(&mut lo_b, &mut hi_b, &mut open, len + da, f.axis[g]);
+                        if !open || hi_b <= lo_b {
+                            continue;
+                        }
                         // per-angle pose: each cylinder endpoint onto the circle of the flute's passage there
                         let psi_a = th0 + m.flute_offset(j) - kh * u_r;
                         let span = th1 - th0;
-                        for s_end in [&mut lo, &mut hi] {
+                        for (s_end, lower) in [(&mut lo, true), (&mut hi, false)] {
                             let q = d0 + *s_end * e;
                             let rho = q - q.dot(&f.axis) * f.axis;
                             let r = rho.norm();
@@ -189,19 +221,21 @@ impl DexelEngine {
                             if ne.abs() < 0.2 || span <= 0.0 {
                                 continue;
                             }
+                            // the shift is at most 0.55·|n·δ|/|n·e| (τ clamped): an endpoint that a bound cuts
+                            // off wherever it moves within that is left as it is (the same clipped chord)
+                            let reach = 0.55 * n.dot(shift).abs() / ne.abs() + 1e-12;
+                            if (lower && lo_b >= *s_end + reach)
+                                || (!lower && hi_b <= *s_end - reach)
+                            {
+                                continue;
+                            }
                             let psi = rho.dot(&f.yt).atan2(rho.dot(&f.xt));
                             let rel = (psi - (psi_a + 0.5 * span) + PI).rem_euclid(TAU) - PI;
                             let tau = (rel / span).clamp(-0.5 - 0.05, 0.5);
                             *s_end += tau * n.dot(shift) / ne;
                         }
-                        lo = lo.max(0.0);
-                        hi = hi.min(ext[g]);
-                        clip_ge(&mut lo, &mut hi, d0.dot(&t0), t0[g]);
-                        clip_ge(&mut lo, &mut hi, -d0.dot(&t1), -t1[g]);
-                        // 0 ≤ u(s) = −d0·a − s·a_g ≤ L
-                        let da = d0.dot(&f.axis);
-                        clip_ge(&mut lo, &mut hi, -da, -f.axis[g]);
-                        clip_ge(&mut lo, &mut hi, len + da, f.axis[g]);
+                        lo = lo.max(lo_b);
+                        hi = hi.min(hi_b);
                         if hi <= lo {
                             continue;
                         }
@@ -237,7 +271,7 @@ impl DexelEngine {
             let mut ranges = [(0usize, 0usize); 2];
             let mut ok = true;
             for (n, &q) in t.iter().enumerate() {
-                let (lo, hi) = sector_extent(f.xt[q], f.yt[q], psi0, psi1, r_in, radius);
+                let (lo, hi) = sector_extent(&phase[q], psi0, psi1, r_in, radius);
                 let (ca, cb) = (f.tip[q] - u_lo * f.axis[q], f.tip[q] - u_hi * f.axis[q]);
                 match index_range(q, ca.min(cb) + lo, ca.max(cb) + hi) {
                     Some(r) => ranges[n] = r,
