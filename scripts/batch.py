@@ -22,8 +22,6 @@ if sys.version_info < (3, 11):
     print("batch.sh: python 3.11 or later is needed (tomllib)", file=sys.stderr)
     sys.exit(2)
 
-import tomllib  # noqa: E402
-
 sys.dont_write_bytecode = True  # no __pycache__ in scripts/
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import batch_file  # noqa: E402
@@ -209,6 +207,7 @@ class Running:
 
 
 def start(ctx, run):
+    _unlink(ctx.path("status", run.name + ".json"))  # no record of an earlier batch outlives this run's start
     job = prepare(ctx, run)
     prefix = prefix_of(run)
     cmd = command(ctx, run, job, prefix)
@@ -371,7 +370,12 @@ def schedule(ctx, runs, n, index=True):
             pending = []
         while pending and len(running) < n and not stop.flag:
             run = pending.pop(0)
-            r = start(ctx, run)
+            try:
+                r = start(ctx, run)
+            except (BatchError, OSError) as e:  # its job changed or vanished since the batch was checked
+                log(f"{run.name} FAILED before it started: {e}")
+                recs[run.index] = record(ctx, run, "failed", 2, 0.0)
+                continue
             running.append(r)
             log(f"[{run.index + 1}/{len(ctx.batch.runs)}] {run.name} started (prefix {r.prefix})")
         for r in list(running):
@@ -437,7 +441,10 @@ def main(argv):
             return 0
         if cli["mode"] == "task" and cli["task"] >= len(runs):
             raise BatchError(f"--task {cli['task']}: the batch {batch.name} has runs 0 to {len(runs) - 1}")
-        os.makedirs(ctx.out, exist_ok=True)
+        try:
+            os.makedirs(ctx.out, exist_ok=True)
+        except OSError as e:
+            raise BatchError(f"the batch folder {ctx.out} cannot be created: {e.strerror}") from None
         if cli["mode"] == "index":
             recs = read_records(ctx, runs)
             write_index(ctx, runs, recs)
@@ -453,6 +460,8 @@ def main(argv):
         return 2
     if cli["mode"] == "slurm":
         os.makedirs(ctx.path("logs"), exist_ok=True)
+        for r in batch.runs:  # the index after the array gathers this array's records only
+            _unlink(ctx.path("status", r.name + ".json"))
         with open(cli["slurm"], "w", encoding="utf-8") as fh:
             fh.write(slurm_script(ctx, cli, batch.runs))
         log(f"{cli['slurm']}: array of {len(batch.runs)} tasks; submit it with sbatch {cli['slurm']}")
@@ -477,6 +486,5 @@ def main(argv):
 if __name__ == "__main__":
     try:
         sys.exit(main(sys.argv[1:]))
-    except tomllib.TOMLDecodeError as e:  # only through a job file read by derive_job
-        print(f"batch.sh: {e}", file=sys.stderr)
-        sys.exit(2)
+    except KeyboardInterrupt:  # before the first run started (while checking the jobs)
+        sys.exit(130)
