@@ -2,7 +2,8 @@
 //! wall times) whether they run one or two process sets at once, and the SLURM job-array script's per-task
 //! command, run here for every task, reproduces them; a bad batch file exits 2 naming its file, line and key; a
 //! failed run is named with its exit code and does not stop the others; the long-program generator's program
-//! and job are read by `optimiser-proc validate` and the committed 10-minute job is its output.
+//! and job are read by `optimiser-proc validate`, the committed 10-minute job is its output and the robot's reach
+//! check passes every one of its passes; an interrupted batch stops its sets and leaves no shared memory.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -391,6 +392,10 @@ fn the_long_program_generator_writes_a_program_the_job_reader_takes() {
         let o = validate(&p.with_extension("toml"));
         assert_eq!(code(&o), Some(0), "{minutes} min: {}", stderr(&o));
     }
+    // The robot reaches every pass of the committed 10-minute job (the robot's own check before a run).
+    let (j, src) = job::Job::load(&root().join("optimiser-proc/jobs/long-10min.toml")).unwrap();
+    let samples = robot_proc::checks::check_reach(&j, &src).unwrap();
+    assert!(samples > 100_000, "{samples} path samples checked");
     // A bad option: exit 2, named.
     let o = Command::new("python3")
         .arg(root().join("scripts/gen-long-program.py"))
