@@ -15,7 +15,7 @@ use cosim_tests::*;
 const LIMIT: Duration = Duration::from_secs(300);
 
 /// Two tiny runs (the short job's initial stage): the short pass with the flexible robot, and a sweep of one
-/// value over the short G-code job with a job key set in its copy.
+/// value over the short G-code job with a job key set in its copy, on the softer robot's model file.
 const TWO_RUNS: &str = r#"
 [batch]
 until = "initial"
@@ -27,6 +27,7 @@ job = "tests/jobs/short.toml"
 [[sweep]]
 name = "gcode"
 job = "tests/jobs/short-gcode.toml"
+model_file = "robot-proc/models/tx200-soft.toml"
 [sweep.vary]
 "path.corner_tolerance_mm" = [0.02]
 "#;
@@ -48,7 +49,10 @@ fn batch(args: &[&str], batch_file: &Path) -> Output {
 fn batch_file(tag: &str, text: &str) -> (PathBuf, PathBuf) {
     let dir = scratch(tag);
     let f = dir.join("batch.toml");
-    let text = text.replace("tests/jobs/", &format!("{}/tests/jobs/", root().display()));
+    let r = root().display().to_string();
+    let text = text
+        .replace("tests/jobs/", &format!("{r}/tests/jobs/"))
+        .replace("robot-proc/models/", &format!("{r}/robot-proc/models/"));
     std::fs::write(&f, text).unwrap();
     (dir, f)
 }
@@ -125,6 +129,11 @@ fn results_do_not_depend_on_the_number_of_sets_and_the_array_tasks_reproduce_the
             .unwrap()
             .contains("corner_tolerance_mm = 0.02"),
         "the swept key is in the run's job"
+    );
+    let log = std::fs::read_to_string(one.join("logs/gcode-0.log")).unwrap();
+    assert!(
+        log.contains("--model-file ") && log.contains("tx200-soft.toml"),
+        "{log}"
     );
     same_files(&one, &two);
     let idx = index(&one);
