@@ -387,6 +387,24 @@ fn the_long_program_generator_writes_a_program_the_job_reader_takes() {
     }
     let program = std::fs::read_to_string(ten.with_extension("nc")).unwrap();
     assert_eq!(program.matches(" F2250.").count(), 57, "57 passes");
+    // Ten minutes in material: each pass feeds from X-15 to 15 mm past the block's end, at F2250 (37.5 mm/s).
+    let cut_s: f64 = program
+        .lines()
+        .filter(|l| l.contains(" F2250."))
+        .map(|l| {
+            let x: f64 = l
+                .split(" X")
+                .nth(1)
+                .unwrap()
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            (x - 15.0) / 37.5
+        })
+        .sum();
+    assert!((cut_s - 600.0).abs() < 0.01, "{cut_s} s of cutting");
     assert!(program.contains("T1 M6") && program.contains("S11250 M3") && program.contains("M30"));
     let validate = |job: &Path| {
         Command::new(bin("optimiser-proc").unwrap())
