@@ -48,7 +48,8 @@ options
 The batch folder holds, per run NAME: NAME/ (the run's results, as scripts/cosim.sh writes them),
 jobs/NAME/ (the job it ran, with its program), logs/NAME.log (the process set's output), status/NAME.json
 (status, exit code, wall time, headline figures); and batch.json / batch.csv, the index of all runs.
-Exit code: 0 every run succeeded; 1 a run failed (each is named with its exit code; the others still run);
+Exit code: 0 every run succeeded; 1 a run failed (each is named with its exit code; the others still run;
+--index: not every run is recorded ok; --task: the run's own exit code);
 2 bad batch file or option (with the file and line or the key), or a run's job refused before anything ran;
 130 interrupted (every running set is stopped and cleaned, the index written).
 """
