@@ -173,7 +173,8 @@ impl DexelEngine {
                     let mut e = Vector3::zeros();
                     e[g] = 1.0;
                     let i_f = ((p[pa] - nmin[pa]) / sp[pa] - 0.5).floor();
-                    let mut samples = [(0.0f64, 0.0f64, 0.0f64, 0.0f64); 2];
+                    // (where the angle is read: ρ, the point's part ⟂ the axis; h; in_len; in_mid)
+                    let mut samples = [(Vector3::zeros(), 0.0f64, 0.0f64, 0.0f64); 2];
                     let mut dist = [0.0f64; 2];
                     let mut ns_ok = 0;
                     for di in 0..2 {
@@ -196,10 +197,9 @@ impl DexelEngine {
                         if !(-U_EPS..=len).contains(&u_c) {
                             continue;
                         }
-                        let pt = |s: f64| {
+                        let rho_at = |s: f64| {
                             let q = d0 + s * e;
-                            let rho = q - q.dot(&f.axis) * f.axis;
-                            (rho.norm(), rho.dot(&f.yt).atan2(rho.dot(&f.xt)))
+                            q - q.dot(&f.axis) * f.axis
                         };
                         let ray = inside.then(|| {
                             let ip = ipf as usize;
@@ -232,7 +232,7 @@ impl DexelEngine {
                             None => (0.0, 0.0),
                         };
                         let hit = hit.filter(|_| in_len > 0.0);
-                        let (h, psi) = if let Some([a, b]) = hit {
+                        let (h, rho_psi) = if let Some([a, b]) = hit {
                             // start of that material on the side of the axis; past the chord's middle = deep
                             let s_mid = 0.5 * (s0 + s1);
                             let inner = if sigma > 0.0 {
@@ -245,19 +245,17 @@ impl DexelEngine {
                             } else {
                                 inner >= s_mid
                             };
-                            let (r_b, psi) = pt(inner);
-                            let mut h = (radius - r_b).max(0.0);
+                            let rho_b = rho_at(inner);
+                            let mut h = (radius - rho_b.norm()).max(0.0);
                             if deep_side || h > band {
                                 self.deep_hits += 1;
                                 h = band;
                             }
-                            (h, if deep_side { pt(s_c).1 } else { psi })
+                            (h, if deep_side { rho_at(s_c) } else { rho_b })
                         } else {
-                            (0.0, pt(s_c).1)
+                            (0.0, rho_at(s_c))
                         };
-                        // angle relative to the element, wrapped to (−π, π]
-                        let dpsi = (psi - theta + PI).rem_euclid(TAU) - PI;
-                        samples[ns_ok] = (dpsi, h, in_len, in_mid);
+                        samples[ns_ok] = (rho_psi, h, in_len, in_mid);
                         dist[ns_ok] = (o[pa] - p[pa]).abs();
                         ns_ok += 1;
                     }
@@ -270,15 +268,22 @@ impl DexelEngine {
                         _ => {
                             let (s0, s1) = (samples[0], samples[1]);
                             let near = if dist[0] <= dist[1] { s0 } else { s1 };
-                            let ((a0, h0), (a1, h1)) = ((s0.0, s0.1), (s1.0, s1.1));
+                            let (h0, h1) = (s0.1, s1.1);
+                            // the angle of a sample relative to the element, wrapped to (−π, π] (read only
+                            // where both rays meet material: the interpolation)
+                            let rel = |rho: &Vector3<f64>| {
+                                let psi = rho.dot(&f.yt).atan2(rho.dot(&f.xt));
+                                (psi - theta + PI).rem_euclid(TAU) - PI
+                            };
                             let h = if near.1 <= 0.0 {
                                 0.0
-                            } else if h0 > 0.0
-                                && h1 > 0.0
-                                && a0 * a1 <= 0.0
-                                && (a1 - a0).abs() > 1e-12
-                            {
-                                h0 + (h1 - h0) * (0.0 - a0) / (a1 - a0)
+                            } else if h0 > 0.0 && h1 > 0.0 {
+                                let (a0, a1) = (rel(&s0.0), rel(&s1.0));
+                                if a0 * a1 <= 0.0 && (a1 - a0).abs() > 1e-12 {
+                                    h0 + (h1 - h0) * (0.0 - a0) / (a1 - a0)
+                                } else {
+                                    near.1
+                                }
                             } else {
                                 near.1
                             };

@@ -75,7 +75,8 @@ fn sector_extent(ax: &AxisPhase, psi0: f64, psi1: f64, r0: f64, r1: f64) -> (f64
         (-amp, amp)
     } else {
         let f = |p: f64| amp * (p - gamma).cos();
-        let (mut lo, mut hi) = (f(psi0).min(f(psi1)), f(psi0).max(f(psi1)));
+        let (f0, f1) = (f(psi0), f(psi1));
+        let (mut lo, mut hi) = (f0.min(f1), f0.max(f1));
         // interior extrema at ψ = γ + mπ
         let m0 = ((psi0 - gamma) / PI).ceil() as i64;
         let m1 = ((psi1 - gamma) / PI).floor() as i64;
