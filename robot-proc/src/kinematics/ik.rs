@@ -232,6 +232,7 @@ impl Kinematics {
         }
 
         let vz = wc.z - d1;
+        let rot_x_90 = *Rotation3::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2).matrix();
         let mut seen = [[0.0f64; NUM_JOINTS]; 8];
         let mut n_seen = 0usize;
         let mut accepted = 0usize;
@@ -259,6 +260,14 @@ impl Kinematics {
                 let x = a2 + a3 * c3 - d4 * s3;
                 let y = a3 * s3 + d4 * c3;
                 let t2 = (-y * u - x * v).atan2(x * u - y * v);
+                // Nearest solution only: a branch whose joints 1–3 alone are already as far from the reference
+                // as the best so far cannot win (the distance is a sum over the joints), so its wrist is not
+                // solved. (Unlike the full scan, a pruned branch is not remembered for the duplicate check:
+                // the result differs only where two branches lie within 1e-12 rad of each other at equal
+                // distance.)
+                if self.arm_cannot_win([t1, t2, t3], &off, sink) {
+                    continue;
+                }
 
                 // Wrist: R36 = RotX(−90°)·RotZ(θ4)·RotY(−θ5)·RotZ(θ6), so W = RotX(90°)·R03ᵀ·R06 is a ZYZ
                 // product with middle angle β = −θ5: W[:,2] = (c4 sβ, s4 sβ, cβ).
@@ -266,9 +275,7 @@ impl Kinematics {
                     * self.link_transform(1, t2 - off[1]).rotation
                     * self.link_transform(2, t3 - off[2]).rotation)
                     .to_rotation_matrix();
-                let w = Rotation3::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2).matrix()
-                    * r03.matrix().transpose()
-                    * r06;
+                let w = rot_x_90 * r03.matrix().transpose() * r06;
                 let h = w[(0, 2)].hypot(w[(1, 2)]);
                 let mut t4s = [0.0f64; 2];
                 let n4;
@@ -348,6 +355,37 @@ impl Kinematics {
             pose,
             reason: "no inverse-kinematics solution".into(),
         })
+    }
+
+    /// Whether, for the nearest-solution sink, the arm joints θ1–θ3 of a branch are already at least as far
+    /// from the reference as the best solution so far: the part of [`Kinematics::joint_distance`]'s sum over
+    /// joints 1–3, each at its in-range ±2π variant nearest the reference (as [`Kinematics::push_variants`]
+    /// chooses it), is a lower bound of the whole (the sum's terms are ≥ 0 and summed in joint order, so the
+    /// rounded prefix is ≤ the rounded whole). False for the other sink, before a best exists, or when a joint
+    /// has no in-range variant (the full branch reports it).
+    fn arm_cannot_win(&self, t: [f64; 3], off: &[f64; NUM_JOINTS], sink: &Sink<'_>) -> bool {
+        let Sink::Nearest { q_ref, best } = sink else {
+            return false;
+        };
+        if !best.1.is_finite() {
+            return false;
+        }
+        let mut s = 0.0;
+        for i in 0..3 {
+            let base = wrap_angle(t[i] - off[i]);
+            let lim = self.params.limits[i];
+            let Some(q) = [-1.0, 0.0, 1.0]
+                .into_iter()
+                .map(|k| base + k * TAU)
+                .filter(|&q| lim.contains(q))
+                .min_by(|a, b| (a - q_ref[i]).abs().total_cmp(&(b - q_ref[i]).abs()))
+            else {
+                return false;
+            };
+            let d = (q - q_ref[i]) * self.weights[i];
+            s += d * d;
+        }
+        s.sqrt() >= best.1
     }
 
     /// From one branch (joint values wrapped into (−π, π]) form every in-range ±2π variant and hand them to
