@@ -24,14 +24,15 @@
 use nalgebra::Vector3;
 use trajectory::{Trajectory, TrajectoryError};
 
-use crate::record::StepRecord;
+use crate::metrics::ErrorSample;
 
 pub use job::CompensationMethod;
 
 /// Compensation settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CompensationParams {
-    /// Update law of the compensation stage (the feedrate stage re-compensates its sections by mirroring).
+    /// Update law of the compensation stage (the feedrate stage re-compensates its sections with the same law:
+    /// ILC steps with this stage's identified model, or mirroring).
     /// Default ILC.
     pub method: CompensationMethod,
     /// Largest number of mirroring iterations (co-simulations after the reference run). Default 6.
@@ -65,7 +66,7 @@ impl Default for CompensationParams {
 /// Error vector of a run interpolated at abscissae `s_nodes` (m). Only samples where s strictly increases are
 /// used (the standstill at the ends carries no information on the path); nodes outside the covered range take
 /// the nearest sample's error.
-fn errors_at(s_nodes: &[f64], recs: &[StepRecord]) -> Vec<Vector3<f64>> {
+fn errors_at(s_nodes: &[f64], recs: &[ErrorSample]) -> Vec<Vector3<f64>> {
     let mut s = Vec::with_capacity(recs.len());
     let mut e = Vec::with_capacity(recs.len());
     for r in recs {
@@ -121,7 +122,7 @@ fn smooth_in_s(s_nodes: &[f64], v: &[Vector3<f64>], width: f64) -> Vec<Vector3<f
 /// `cut_margin` of the cutting interval, ē the node error smoothed over `smoothing` in s.
 pub fn mirror(
     traj: &mut Trajectory,
-    recs: &[StepRecord],
+    recs: &[ErrorSample],
     p: &CompensationParams,
 ) -> Result<(), TrajectoryError> {
     let range = cut_range(recs).map(|(a, b)| (a - p.cut_margin, b + p.cut_margin));
@@ -132,7 +133,7 @@ pub fn mirror(
 }
 
 /// s-range of the cutting interval of a run.
-pub fn cut_range(recs: &[StepRecord]) -> Option<(f64, f64)> {
+pub fn cut_range(recs: &[ErrorSample]) -> Option<(f64, f64)> {
     let a = recs.iter().position(|r| r.in_cut)?;
     let b = recs.iter().rposition(|r| r.in_cut)?;
     Some((recs[a].s, recs[b].s))
@@ -142,7 +143,7 @@ pub fn cut_range(recs: &[StepRecord]) -> Option<(f64, f64)> {
 /// speed changed, the rest of the path keeps its compensation).
 pub fn mirror_in(
     traj: &mut Trajectory,
-    recs: &[StepRecord],
+    recs: &[ErrorSample],
     p: &CompensationParams,
     sections: &[(f64, f64)],
 ) -> Result<(), TrajectoryError> {
@@ -170,20 +171,12 @@ pub fn mirror_in(
 mod tests {
     use super::*;
 
-    fn rec(s: f64, err_y: f64) -> StepRecord {
-        StepRecord {
+    fn rec(s: f64, err_y: f64) -> ErrorSample {
+        ErrorSample {
             t: 0.0,
             s,
-            feed: 0.0,
-            nominal: Vector3::new(s, err_y, 0.0),
-            commanded: Vector3::zeros(),
-            actual: Vector3::new(s, 0.0, 0.0),
-            force: Vector3::zeros(),
+            error: Vector3::new(0.0, err_y, 0.0),
             in_cut: false,
-            max_chip: 0.0,
-            removed_volume: 0.0,
-            spindle_torque: 0.0,
-            spindle_power: 0.0,
         }
     }
 

@@ -65,11 +65,38 @@ impl<T: Transport> Cosim<T> {
         dt: f64,
         mut on_step: impl FnMut(u64),
     ) -> Result<RunTrace, CosimError> {
+        let mut trace = RunTrace {
+            run_id: self.next_run_id,
+            tcp: Vec::with_capacity(setpoints.len()),
+            force: Vec::with_capacity(setpoints.len()),
+        };
+        self.run_streamed(
+            setpoints.len() as u64,
+            dt,
+            setpoints.iter().copied(),
+            |n, tcp, f| {
+                trace.tcp.push(*tcp);
+                trace.force.push(*f);
+                on_step(n);
+            },
+        )?;
+        Ok(trace)
+    }
+
+    /// [`Cosim::run`] with the setpoints drawn from an iterator as the window ahead of the robot needs them
+    /// (`steps` of them) and each step's TCP state and milling force handed to `on_step` as it completes: a run
+    /// of any length in bounded memory. Returns the run id.
+    pub fn run_streamed(
+        &mut self,
+        steps: u64,
+        dt: f64,
+        mut setpoints: impl Iterator<Item = Setpoint>,
+        mut on_step: impl FnMut(u64, &TcpState, &MillingForce),
+    ) -> Result<u64, CosimError> {
         let run_id = self.next_run_id;
         self.next_run_id += 1;
         let ep = &mut self.ep;
         ep.begin_run(run_id);
-        let steps = setpoints.len() as u64;
         let start = Control {
             header: ep.header(0, 0.0),
             kind: ControlKind::RunStart as u32,
@@ -79,29 +106,27 @@ impl<T: Transport> Cosim<T> {
         };
         ep.send(&Message::Control(start))?;
         let mut sent = 0u64;
-        let send_upto =
-            |ep: &mut Endpoint<T>, sent: &mut u64, upto: u64| -> Result<(), CosimError> {
-                while *sent < steps && *sent <= upto {
-                    let mut sp = setpoints[*sent as usize];
-                    sp.header = ep.header(*sent, sp.header.time);
-                    ep.send(&Message::Setpoint(sp))?;
-                    *sent += 1;
-                }
-                Ok(())
-            };
-        send_upto(ep, &mut sent, self.window)?;
-        let mut trace = RunTrace {
-            run_id,
-            tcp: Vec::with_capacity(steps as usize),
-            force: Vec::with_capacity(steps as usize),
+        let mut send_upto = |ep: &mut Endpoint<T>, upto: u64| -> Result<(), CosimError> {
+            while sent < steps && sent <= upto {
+                let Some(mut sp) = setpoints.next() else {
+                    return Err(CosimError::Protocol {
+                        peer: Role::Optimiser,
+                        step: sent,
+                        reason: format!("the setpoints ran out at step {sent} of {steps}"),
+                    });
+                };
+                sp.header = ep.header(sent, sp.header.time);
+                ep.send(&Message::Setpoint(sp))?;
+                sent += 1;
+            }
+            Ok(())
         };
+        send_upto(ep, self.window)?;
         for n in 0..steps {
             let tcp = ep.recv_tcp(n)?;
-            send_upto(ep, &mut sent, n + 1 + self.window)?;
+            send_upto(ep, n + 1 + self.window)?;
             let f = ep.recv_force(n)?;
-            trace.tcp.push(tcp);
-            trace.force.push(f);
-            on_step(n);
+            on_step(n, &tcp, &f);
         }
         let end = Control {
             header: ep.header(steps, 0.0),
@@ -119,7 +144,7 @@ impl<T: Transport> Cosim<T> {
                 });
             }
         }
-        Ok(trace)
+        Ok(run_id)
     }
 
     /// Tell the peers to exit cleanly.

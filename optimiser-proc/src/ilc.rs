@@ -36,7 +36,7 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 use trajectory::{Trajectory, TrajectoryError};
 
-use crate::record::StepRecord;
+use crate::metrics::ErrorSample;
 
 /// Sampling interval of the identification and of the update (s).
 pub const SAMPLE_S: f64 = 2e-3;
@@ -62,17 +62,18 @@ pub fn stride(dt: f64) -> usize {
 }
 
 impl Signals {
-    /// Samples every `stride`-th record.
-    pub fn from_records(recs: &[StepRecord], stride: usize) -> Self {
+    /// Samples every `stride`-th step of a run of `traj`: the command u = p(s) − p_nominal(s) is the
+    /// trajectory's own (the setpoint position at the step's s), the response y = −e.
+    pub fn from_samples(traj: &Trajectory, samples: &[ErrorSample], stride: usize) -> Self {
         let mut out = Signals {
             s: Vec::new(),
             u: Default::default(),
             y: Default::default(),
         };
-        for r in recs.iter().step_by(stride.max(1)) {
+        for r in samples.iter().step_by(stride.max(1)) {
             out.s.push(r.s);
-            let u = r.commanded - r.nominal;
-            let y = r.actual - r.nominal;
+            let u = traj.path.position(r.s) - traj.path.nominal_position(r.s);
+            let y = -r.error;
             for a in 0..3 {
                 out.u[a].push(u[a]);
                 out.y[a].push(y[a]);
@@ -324,13 +325,29 @@ fn solve_axis(
 /// every node (zero outside the ranges).
 pub fn update(
     traj: &Trajectory,
-    recs: &[StepRecord],
+    recs: &[ErrorSample],
     stride: usize,
     fir: &Fir,
     ranges: &[(f64, f64)],
     rho_rel: f64,
 ) -> Vec<Vector3<f64>> {
-    let sig = Signals::from_records(recs, stride);
+    update_observed(traj, recs, stride, fir, ranges, ranges, rho_rel)
+}
+
+/// [`update`] with the residual observed over `observe` (s-ranges, m) while only the nodes inside `ranges` move:
+/// a node moved in a short section (the feedrate stage's troubled areas) changes the TCP response after it as
+/// well — the robot's lag and the ringing of its low modes, over the length of the model — so the update must
+/// see the error it causes downstream, not only the error inside the section.
+pub fn update_observed(
+    traj: &Trajectory,
+    recs: &[ErrorSample],
+    stride: usize,
+    fir: &Fir,
+    ranges: &[(f64, f64)],
+    observe: &[(f64, f64)],
+    rho_rel: f64,
+) -> Vec<Vector3<f64>> {
+    let sig = Signals::from_samples(traj, recs, stride);
     let ns = traj.path.node_abscissae();
     let nodes: Vec<usize> = (0..ns.len())
         .filter(|&i| ranges.iter().any(|(a, b)| ns[i] >= *a && ns[i] <= *b))
@@ -343,7 +360,7 @@ pub fn update(
     let weight: Vec<f64> = sig
         .s
         .iter()
-        .map(|s| f64::from(u8::from(ranges.iter().any(|(a, b)| s >= a && s <= b))))
+        .map(|s| f64::from(u8::from(observe.iter().any(|(a, b)| s >= a && s <= b))))
         .collect();
     for (a, (taps, y)) in fir.taps.iter().zip(&sig.y).enumerate() {
         let dx = solve_axis(taps, &phi, y, &weight, rho_rel);

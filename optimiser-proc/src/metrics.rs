@@ -68,6 +68,13 @@ pub struct ErrorSample {
     pub in_cut: bool,
 }
 
+impl ErrorSample {
+    /// The cutting error e (m), as [`crate::record::StepRecord::error`].
+    pub fn error(&self) -> Vector3<f64> {
+        self.error
+    }
+}
+
 /// Errors of the metric computations; each carries what was wrong and where.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MetricsError {

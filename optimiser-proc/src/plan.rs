@@ -66,20 +66,27 @@ fn setpoint(n: u64, s: &SetpointSample, machine: Machine) -> Setpoint {
     }
 }
 
-/// Sample a trajectory at dt into a plan.
-pub fn plan_from(traj: &Trajectory, dt: f64) -> Result<Plan, TrajectoryError> {
-    let samples = traj.sample(dt)?;
+/// The setpoints of a trajectory at dt with the nominal position of each, generated as they are needed: a run
+/// of any length streams them in bounded memory ([`crate::cosim::Cosim::run_streamed`]). [`plan_from`] is the
+/// same sequence collected.
+pub fn stream(
+    traj: &Trajectory,
+    dt: f64,
+) -> Result<impl ExactSizeIterator<Item = (Setpoint, Vector3<f64>)> + '_, TrajectoryError> {
     let path = &traj.path;
     let program_spindle = path.block_spans().iter().any(|b| b.spindle != Spindle::Off);
-    let setpoints = samples
-        .iter()
-        .enumerate()
-        .map(|(n, s)| setpoint(n as u64, s, machine_of(path.span_at(s.s), program_spindle)))
-        .collect();
-    let nominal = samples
-        .iter()
-        .map(|s| traj.nominal_position_at(s.s))
-        .collect();
+    let samples = trajectory::setpoints(path, &traj.profile, dt)?;
+    Ok(samples.enumerate().map(move |(n, s)| {
+        (
+            setpoint(n as u64, &s, machine_of(path.span_at(s.s), program_spindle)),
+            traj.nominal_position_at(s.s),
+        )
+    }))
+}
+
+/// Sample a trajectory at dt into a plan.
+pub fn plan_from(traj: &Trajectory, dt: f64) -> Result<Plan, TrajectoryError> {
+    let (setpoints, nominal) = stream(traj, dt)?.unzip();
     Ok(Plan {
         setpoints,
         nominal,

@@ -1,14 +1,21 @@
 //! Per-step records of a run: the commanded and actual TCP positions with the TCP error e(t) = nominal − actual
 //! (position only, as the paper does for linear paths), the milling force and the cutter's engagement flag —
 //! and the per-run CSV that writes them. The error indices computed from them are in [`crate::metrics`].
+//!
+//! A run's records are streamed to disk as the steps arrive ([`RunSink`]: its run CSV and its TCP-state CSV, in
+//! the results folder's scratch area [`RunFiles`]); the optimiser keeps in memory only the error samples the
+//! metrics, the compensation and the feedrate stage need ([`ErrorSample`], 56 B per step) — so a long program's
+//! runs cost disk, not RAM. Files are read back where the whole record is needed ([`read_run_csv`]: the report).
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::io::{BufRead, BufWriter, Write as _};
+use std::path::{Path, PathBuf};
 
-use ipc_types::{Machine, MillingForce, SpindleMode, TcpState};
+use ipc_types::{Machine, MillingForce, Setpoint, SpindleMode, TcpState};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use crate::cosim::RunTrace;
+use crate::metrics::ErrorSample;
 use crate::plan::Plan;
 
 /// One step of a run.
@@ -80,23 +87,7 @@ pub fn records(plan: &Plan, trace: &RunTrace, job_speed: f64) -> Vec<StepRecord>
         .iter()
         .zip(&plan.nominal)
         .zip(trace.tcp.iter().zip(&trace.force))
-        .map(|((sp, nom), (tcp, f))| {
-            let (spindle_torque, spindle_power) = spindle_load(tcp, f, job_speed);
-            StepRecord {
-                t: sp.header.time,
-                s: sp.s,
-                feed: sp.feed,
-                nominal: *nom,
-                commanded: Vector3::from(sp.position),
-                actual: Vector3::from(tcp.position),
-                force: Vector3::from(f.force),
-                in_cut: f.in_cut != 0,
-                max_chip: f.max_chip_thickness,
-                removed_volume: f.removed_volume,
-                spindle_torque,
-                spindle_power,
-            }
-        })
+        .map(|((sp, nom), (tcp, f))| record(sp, nom, tcp, f, job_speed))
         .collect()
 }
 
@@ -110,53 +101,285 @@ pub fn run_csv(recs: &[StepRecord]) -> String {
     run_csv_every(recs, 1)
 }
 
+/// Whether step `i` of `steps` goes into a run CSV decimated by `every` ([`run_csv_every`]).
+fn kept(in_cut: bool, i: usize, steps: usize, every: usize) -> bool {
+    in_cut || i.is_multiple_of(every.max(1)) || i + 1 == steps
+}
+
+/// Append the CSV row of `r` (with its newline) to `s`.
+fn push_row(s: &mut String, r: &StepRecord) {
+    let e = r.error();
+    let v = [
+        r.t,
+        r.s,
+        r.feed,
+        r.nominal.x,
+        r.nominal.y,
+        r.nominal.z,
+        r.commanded.x,
+        r.commanded.y,
+        r.commanded.z,
+        r.actual.x,
+        r.actual.y,
+        r.actual.z,
+        e.x,
+        e.y,
+        e.z,
+        e.norm(),
+        r.force.x,
+        r.force.y,
+        r.force.z,
+    ];
+    for (i, x) in v.iter().enumerate() {
+        if i > 0 {
+            s.push(',');
+        }
+        let _ = write!(s, "{x}");
+    }
+    let _ = writeln!(
+        s,
+        ",{},{},{},{},{}",
+        r.in_cut as u8, r.max_chip, r.removed_volume, r.spindle_torque, r.spindle_power
+    );
+}
+
 /// [`run_csv`] decimated for long runs: every step where the tool cuts, every `every`-th step elsewhere, and the
 /// last step (`every` = 1: every step).
 pub fn run_csv_every(recs: &[StepRecord], every: usize) -> String {
-    let every = every.max(1);
-    let last = recs.len().saturating_sub(1);
-    let mut s = String::with_capacity(recs.len() / every * 300);
+    let mut s = String::with_capacity(recs.len() / every.max(1) * 300);
     s.push_str(RUN_COLUMNS);
     s.push('\n');
     for (i, r) in recs.iter().enumerate() {
-        if !(r.in_cut || i % every == 0 || i == last) {
-            continue;
+        if kept(r.in_cut, i, recs.len(), every) {
+            push_row(&mut s, r);
         }
-        let e = r.error();
-        let v = [
-            r.t,
-            r.s,
-            r.feed,
-            r.nominal.x,
-            r.nominal.y,
-            r.nominal.z,
-            r.commanded.x,
-            r.commanded.y,
-            r.commanded.z,
-            r.actual.x,
-            r.actual.y,
-            r.actual.z,
-            e.x,
-            e.y,
-            e.z,
-            e.norm(),
-            r.force.x,
-            r.force.y,
-            r.force.z,
-        ];
-        for (i, x) in v.iter().enumerate() {
-            if i > 0 {
-                s.push(',');
-            }
-            let _ = write!(s, "{x}");
-        }
-        let _ = writeln!(
-            s,
-            ",{},{},{},{},{}",
-            r.in_cut as u8, r.max_chip, r.removed_volume, r.spindle_torque, r.spindle_power
-        );
     }
     s
+}
+
+/// The record of one step from its setpoint, nominal position, TCP state and milling force; `job_speed` is the
+/// job's spindle speed (rad/s).
+pub fn record(
+    sp: &Setpoint,
+    nominal: &Vector3<f64>,
+    tcp: &TcpState,
+    f: &MillingForce,
+    job_speed: f64,
+) -> StepRecord {
+    let (spindle_torque, spindle_power) = spindle_load(tcp, f, job_speed);
+    StepRecord {
+        t: sp.header.time,
+        s: sp.s,
+        feed: sp.feed,
+        nominal: *nominal,
+        commanded: Vector3::from(sp.position),
+        actual: Vector3::from(tcp.position),
+        force: Vector3::from(f.force),
+        in_cut: f.in_cut != 0,
+        max_chip: f.max_chip_thickness,
+        removed_volume: f.removed_volume,
+        spindle_torque,
+        spindle_power,
+    }
+}
+
+/// The files of one run in the results folder's scratch area: its run CSV and its TCP-state CSV. They are
+/// removed when the last [`RunFiles`] handle goes (a run nobody keeps leaves nothing); a stage keeps a run by
+/// linking its CSV under a name of the results folder ([`RunFiles::keep_as`]).
+#[derive(Debug)]
+pub struct RunFiles {
+    /// The run CSV ([`RUN_COLUMNS`]), decimated as the run was recorded.
+    pub run_csv: PathBuf,
+    /// The TCP state of every step (`ipc_types::csv` TCP columns).
+    pub tcp_csv: PathBuf,
+}
+
+impl RunFiles {
+    /// The files of run `id` in `dir`.
+    pub fn new(dir: &Path, id: u64) -> Self {
+        Self {
+            run_csv: dir.join(format!("run-{id}.csv")),
+            tcp_csv: dir.join(format!("tcp-{id}.csv")),
+        }
+    }
+
+    /// Make `from` (one of this run's files) also `to`: a hard link, or a copy where the file system has none.
+    pub fn keep_as(from: &Path, to: &Path) -> std::io::Result<()> {
+        let _ = std::fs::remove_file(to);
+        std::fs::hard_link(from, to).or_else(|_| std::fs::copy(from, to).map(|_| ()))
+    }
+}
+
+impl Drop for RunFiles {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.run_csv);
+        let _ = std::fs::remove_file(&self.tcp_csv);
+        // The scratch folder goes with its last run (removing a folder that is not empty fails).
+        if let Some(d) = self.run_csv.parent() {
+            let _ = std::fs::remove_dir(d);
+        }
+    }
+}
+
+/// A run's records streamed to its [`RunFiles`] step by step: the run CSV (every cutting step and every
+/// `every`-th step elsewhere), every TCP state, and in memory the error samples only. A write failure is kept
+/// and reported by [`RunSink::finish`]: the co-simulation itself runs to its end.
+pub struct RunSink {
+    run: BufWriter<std::fs::File>,
+    tcp: BufWriter<std::fs::File>,
+    files: RunFiles,
+    steps: usize,
+    every: usize,
+    job_speed: f64,
+    samples: Vec<ErrorSample>,
+    line: String,
+    failed: Option<(PathBuf, std::io::Error)>,
+}
+
+impl RunSink {
+    /// A sink for a run of `steps` steps into `files` (their folder is created).
+    pub fn create(
+        files: RunFiles,
+        steps: usize,
+        every: usize,
+        job_speed: f64,
+    ) -> Result<Self, (PathBuf, std::io::Error)> {
+        let open = |p: &Path| -> Result<BufWriter<std::fs::File>, (PathBuf, std::io::Error)> {
+            if let Some(d) = p.parent() {
+                std::fs::create_dir_all(d).map_err(|e| (d.to_path_buf(), e))?;
+            }
+            let f = std::fs::File::create(p).map_err(|e| (p.to_path_buf(), e))?;
+            Ok(BufWriter::with_capacity(1 << 16, f))
+        };
+        let mut run = open(&files.run_csv)?;
+        let mut tcp = open(&files.tcp_csv)?;
+        let head = writeln!(run, "{RUN_COLUMNS}").map_err(|e| (files.run_csv.clone(), e));
+        head?;
+        let head = writeln!(tcp, "{}", ipc_types::csv::TCP_COLUMNS);
+        head.map_err(|e| (files.tcp_csv.clone(), e))?;
+        Ok(Self {
+            run,
+            tcp,
+            files,
+            steps,
+            every: every.max(1),
+            job_speed,
+            samples: Vec::with_capacity(steps),
+            line: String::with_capacity(512),
+            failed: None,
+        })
+    }
+
+    /// Record step `n`.
+    pub fn step(
+        &mut self,
+        n: usize,
+        sp: &Setpoint,
+        nominal: &Vector3<f64>,
+        tcp: &TcpState,
+        f: &MillingForce,
+    ) {
+        let r = record(sp, nominal, tcp, f, self.job_speed);
+        self.samples.push(ErrorSample {
+            t: r.t,
+            s: r.s,
+            error: r.error(),
+            in_cut: r.in_cut,
+        });
+        if self.failed.is_some() {
+            return;
+        }
+        self.line.clear();
+        if kept(r.in_cut, n, self.steps, self.every) {
+            push_row(&mut self.line, &r);
+            if let Err(e) = self.run.write_all(self.line.as_bytes()) {
+                self.failed = Some((self.files.run_csv.clone(), e));
+                return;
+            }
+        }
+        self.line.clear();
+        self.line.push_str(&ipc_types::csv::tcp_row(tcp));
+        self.line.push('\n');
+        if let Err(e) = self.tcp.write_all(self.line.as_bytes()) {
+            self.failed = Some((self.files.tcp_csv.clone(), e));
+        }
+    }
+
+    /// Flush the files: the error samples of every step and the run's files, or the first write failure.
+    pub fn finish(mut self) -> Result<(Vec<ErrorSample>, RunFiles), (PathBuf, std::io::Error)> {
+        if let Some(f) = self.failed.take() {
+            return Err(f);
+        }
+        self.run
+            .flush()
+            .map_err(|e| (self.files.run_csv.clone(), e))?;
+        self.tcp
+            .flush()
+            .map_err(|e| (self.files.tcp_csv.clone(), e))?;
+        let samples = std::mem::take(&mut self.samples);
+        let RunSink { files, .. } = self;
+        Ok((samples, files))
+    }
+}
+
+/// Read a run CSV back ([`RUN_COLUMNS`]): every `k`-th row with k = ⌈rows / max_rows⌉ (all of them when
+/// `max_rows` ≥ the row count), and the last row. Errors name the file and line.
+pub fn read_run_csv(path: &Path, max_rows: usize) -> Result<Vec<StepRecord>, String> {
+    let open = || {
+        std::fs::File::open(path)
+            .map(std::io::BufReader::new)
+            .map_err(|e| format!("{}: {e}", path.display()))
+    };
+    let rows = open()?.lines().count().saturating_sub(1);
+    let k = rows.div_ceil(max_rows.max(1)).max(1);
+    let mut out = Vec::with_capacity(rows / k + 1);
+    let mut lines = open()?.lines();
+    let head = lines
+        .next()
+        .transpose()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    if head.as_deref().map(str::trim) != Some(RUN_COLUMNS) {
+        return Err(format!(
+            "{}:1: expected the run CSV header {RUN_COLUMNS:?}",
+            path.display()
+        ));
+    }
+    let n_cols = RUN_COLUMNS.split(',').count();
+    for (i, l) in lines.enumerate() {
+        if !(i.is_multiple_of(k) || i + 1 == rows) {
+            continue;
+        }
+        let l = l.map_err(|e| format!("{}:{}: {e}", path.display(), i + 2))?;
+        let v: Vec<f64> = l
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}:{}: {e}", path.display(), i + 2))?;
+        if v.len() != n_cols {
+            return Err(format!(
+                "{}:{}: {} fields, expected {n_cols}",
+                path.display(),
+                i + 2,
+                v.len()
+            ));
+        }
+        let v3 = |j: usize| Vector3::new(v[j], v[j + 1], v[j + 2]);
+        out.push(StepRecord {
+            t: v[0],
+            s: v[1],
+            feed: v[2],
+            nominal: v3(3),
+            commanded: v3(6),
+            actual: v3(9),
+            force: v3(16),
+            in_cut: v[19] != 0.0,
+            max_chip: v[20],
+            removed_volume: v[21],
+            spindle_torque: v[22],
+            spindle_power: v[23],
+        });
+    }
+    Ok(out)
 }
 
 /// Write a file, creating its folder.

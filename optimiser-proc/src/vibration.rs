@@ -13,7 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::record::StepRecord;
+use crate::metrics::ErrorSample;
 
 /// Block length and moving-average window (s).
 pub const WINDOW_S: f64 = 0.05;
@@ -38,8 +38,8 @@ pub struct Vibration {
 }
 
 /// The vibration of a run's records, `None` when it cuts for less than [`SKIP_BLOCKS`] + 3 blocks.
-pub fn vibration(recs: &[StepRecord]) -> Option<Vibration> {
-    let cut: Vec<&StepRecord> = recs.iter().filter(|r| r.in_cut).collect();
+pub fn vibration(recs: &[ErrorSample]) -> Option<Vibration> {
+    let cut: Vec<&ErrorSample> = recs.iter().filter(|r| r.in_cut).collect();
     if cut.len() < 3 {
         return None;
     }
@@ -109,7 +109,7 @@ mod tests {
     use super::*;
     use nalgebra::Vector3;
 
-    fn records(amplitude: impl Fn(f64) -> f64) -> Vec<StepRecord> {
+    fn records(amplitude: impl Fn(f64) -> f64) -> Vec<ErrorSample> {
         let dt = 1e-4;
         (0..20_000)
             .map(|k| {
@@ -120,19 +120,11 @@ mod tests {
                     + 5e-6 * t
                     + amplitude(t) * (2.0 * std::f64::consts::PI * 40.0 * t).sin()
                     + 1e-6 * (2.0 * std::f64::consts::PI * 375.0 * t).sin();
-                StepRecord {
+                ErrorSample {
                     t,
                     s: t * 0.0375,
-                    feed: 0.0375,
-                    nominal: Vector3::new(0.0, e, 0.0),
-                    commanded: Vector3::zeros(),
-                    actual: Vector3::zeros(),
-                    force: Vector3::zeros(),
+                    error: Vector3::new(0.0, e, 0.0),
                     in_cut: t > 0.1,
-                    max_chip: 0.0,
-                    removed_volume: 0.0,
-                    spindle_torque: 0.0,
-                    spindle_power: 0.0,
                 }
             })
             .collect()

@@ -7,7 +7,7 @@
 use job::Job;
 use nalgebra::Vector3;
 use optimiser_proc::compensation::{mirror_in, CompensationParams};
-use optimiser_proc::record::StepRecord;
+use optimiser_proc::metrics::ErrorSample;
 
 /// Error field e(s) = E0 + E1·s + Q·s² (m): linear interpolation between samples placed at the nodes is exact at
 /// the nodes, and the centred 3-node average of the quadratic term adds Q·2h²/3 (h the node spacing).
@@ -19,22 +19,13 @@ fn field(s: f64) -> Vector3<f64> {
     Vector3::from_fn(|k, _| E0[k] + E1[k] * s + Q[k] * s * s)
 }
 
-/// A record at abscissa s whose error nominal − actual is `e` (nominal on an arbitrary line, actual = nominal − e).
-fn rec(t: f64, s: f64, e: Vector3<f64>) -> StepRecord {
-    let nominal = Vector3::new(1.45 + s, 0.0, 0.304);
-    StepRecord {
+/// A sample at abscissa s whose error nominal − actual is `e`.
+fn rec(t: f64, s: f64, e: Vector3<f64>) -> ErrorSample {
+    ErrorSample {
         t,
         s,
-        feed: 0.0375,
-        nominal,
-        commanded: nominal,
-        actual: nominal - e,
-        force: Vector3::zeros(),
+        error: e,
         in_cut: true,
-        max_chip: 0.0,
-        removed_volume: 0.0,
-        spindle_torque: 0.0,
-        spindle_power: 0.0,
     }
 }
 

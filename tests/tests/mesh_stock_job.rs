@@ -75,7 +75,8 @@ fn mean_cut_force(job_path: &Path, out: &Path) -> (Vector3<f64>, usize) {
         wf.initial(&traj).unwrap()
     };
     set.finish().unwrap();
-    let cut: Vec<_> = sim.records.iter().filter(|r| r.in_cut).collect();
+    let recs = sim.records().unwrap();
+    let cut: Vec<_> = recs.iter().filter(|r| r.in_cut).collect();
     (
         cut.iter().map(|r| r.force).sum::<Vector3<f64>>() / cut.len() as f64,
         cut.len(),

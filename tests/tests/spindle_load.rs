@@ -34,7 +34,7 @@ fn mean_spindle_power_of_a_steady_shoulder_cut_is_the_closed_form() {
         wf.initial(&traj).unwrap()
     };
     set.finish().unwrap();
-    let recs = sim.records.clone();
+    let recs = sim.records().unwrap();
     // Tool centre x ∈ [1455, 1461] mm: 6 mm at 37.5 mm/s = 0.16 s = 30 revolutions; keep whole revolutions.
     let omega = 11250.0 * std::f64::consts::TAU / 60.0;
     let rev = std::f64::consts::TAU / omega;

@@ -36,8 +36,8 @@ fn slot_figures(length_mm: f64, tag: &str) -> (f64, f64, f64) {
     };
     set.finish().unwrap();
     let slot = traj.path.feed_runs()[1];
-    let recs: Vec<_> = sim
-        .records
+    let all = sim.records().unwrap();
+    let recs: Vec<_> = all
         .iter()
         .filter(|r| r.s > slot.s_start && r.s <= slot.s_end)
         .collect();

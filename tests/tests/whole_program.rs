@@ -43,7 +43,7 @@ fn stepdowns_cut_the_layer_left_and_rapids_are_simulated_but_not_measured() {
     let path = &traj.path;
     let runs = path.feed_runs();
     assert_eq!(runs.len(), 3, "two stepdowns and the slot");
-    let recs = &sim.records;
+    let recs = &sim.records().unwrap();
     let prog = |r: &optimiser_proc::record::StepRecord| r.nominal - Vector3::from(ORIGIN);
 
     // Stock carried over: steady part of each stepdown (program X 10 … 30, at depth).
@@ -184,9 +184,10 @@ fn a_tool_change_cuts_with_the_new_tool_at_its_spindle_speed() {
     assert_eq!(runs.len(), 2);
     // The plan commands T1 at 11250 rpm on the wall, T2 at 15000 rpm on the slot.
     let rpm = |w: f64| w * 30.0 / PI;
+    let plan = sim.plan(job.dt()).unwrap();
     for (run, (tool, speed)) in runs.iter().zip([(1, 11250.0), (2, 15000.0)]) {
         let mid = 0.5 * (run.s_start + run.s_end);
-        let sp = sim.plan.setpoints.iter().find(|p| p.s >= mid).unwrap();
+        let sp = plan.setpoints.iter().find(|p| p.s >= mid).unwrap();
         assert_eq!(sp.machine.tool, tool);
         assert!((rpm(sp.machine.spindle_speed) - speed).abs() < 1e-9);
     }
@@ -205,7 +206,7 @@ fn a_tool_change_cuts_with_the_new_tool_at_its_spindle_speed() {
         oracle::closed_form_mean(&k, 0.0, PI, 1e-3, 1.2e-4, 2, 3e-3, 30f64.to_radians()).0,
     ];
     for (k, (run, f)) in runs.iter().zip(&expect).enumerate() {
-        let (mean, n) = steady_mean(&sim.records, run);
+        let (mean, n) = steady_mean(&sim.records().unwrap(), run);
         println!(
             "pass {} (T{}): mean force {:.1?} N over {n} steps, closed form {:.1?}",
             k + 1,
@@ -227,7 +228,8 @@ fn a_tool_change_cuts_with_the_new_tool_at_its_spindle_speed() {
     // (2 flutes at 15000 rpm: 2 ms = 20 steps; at T1's 11250 rpm it would be 26.7 steps).
     let slot = &runs[1];
     let removed: f64 = sim
-        .records
+        .records()
+        .unwrap()
         .iter()
         .filter(|r| r.s > slot.s_start && r.s <= slot.s_end)
         .map(|r| r.removed_volume)
@@ -241,7 +243,8 @@ fn a_tool_change_cuts_with_the_new_tool_at_its_spindle_speed() {
         "{removed} mm³ vs {ideal}"
     );
     let f: Vec<f64> = sim
-        .records
+        .records()
+        .unwrap()
         .iter()
         .filter(|r| r.s > slot.s_start && r.s < slot.s_end)
         .filter(|r| (0.010..=0.030).contains(&(r.nominal.x - ORIGIN[0])))

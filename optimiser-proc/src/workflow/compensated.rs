@@ -11,7 +11,6 @@ use nalgebra::Vector3;
 
 use crate::compensation::{cut_range, mirror, mirror_in, CompensationMethod};
 use crate::ilc::{self, Signals};
-use crate::record::run_csv_every;
 
 use super::{Simulated, StageError, Workflow};
 
@@ -30,7 +29,7 @@ impl<T: Transport> Workflow<'_, T> {
     ) -> Result<Simulated, StageError> {
         let p = self.params.compensation;
         let mut best = start;
-        let mut last_recs = best.records.clone();
+        let mut last_recs = best.samples.clone();
         let mut traj = best.trajectory.clone();
         let stride = ilc::stride(self.job.dt());
         for it in 1..=max_iterations {
@@ -46,14 +45,11 @@ impl<T: Transport> Workflow<'_, T> {
                 (None, _) => mirror(&mut traj, &last_recs, &p)?,
             }
             let sim = self.simulate(&traj, stage, it)?;
-            self.write_out(
-                &format!("run_{}_{it:02}.csv", stage.name()),
-                &run_csv_every(&sim.records, self.params.record_every),
-            )?;
+            self.keep_run(&sim, &format!("run_{}_{it:02}.csv", stage.name()))?;
             let improved = sim.metrics.accumulated_error_mm2
                 < best.metrics.accumulated_error_mm2 * (1.0 - p.min_improvement);
             let better = sim.metrics.accumulated_error_mm2 < best.metrics.accumulated_error_mm2;
-            last_recs = sim.records.clone();
+            last_recs = sim.samples.clone();
             if better {
                 best = sim;
             }
@@ -79,7 +75,7 @@ impl<T: Transport> Workflow<'_, T> {
         let p = self.params.compensation;
         let ranges: Vec<(f64, f64)> = match ranges {
             Some(r) => r.to_vec(),
-            None => cut_range(&start.records)
+            None => cut_range(&start.samples)
                 .map(|(a, b)| vec![(a - p.cut_margin, b + p.cut_margin)])
                 .unwrap_or_default(),
         };
@@ -88,7 +84,11 @@ impl<T: Transport> Workflow<'_, T> {
         }
         let stride = ilc::stride(self.job.dt());
         let n_taps = (ilc::MODEL_S / ilc::SAMPLE_S).round() as usize;
-        let mut runs = vec![Signals::from_records(&start.records, stride)];
+        let mut runs = vec![Signals::from_samples(
+            &start.trajectory,
+            &start.samples,
+            stride,
+        )];
         let mut best = start;
         let (mut accepted, mut sims) = (0, 0);
         let budget = 2 * max_iterations;
@@ -98,7 +98,7 @@ impl<T: Transport> Workflow<'_, T> {
             let fir = ilc::identify(&pairs, n_taps);
             let base: Vec<Vector3<f64>> = best.trajectory.path.node_displacements().to_vec();
             let mut mirrored = best.trajectory.clone();
-            mirror_in(&mut mirrored, &best.records, &p, &ranges)?;
+            mirror_in(&mut mirrored, &best.samples, &p, &ranges)?;
             let mirror_step: Vec<Vector3<f64>> = mirrored
                 .path
                 .node_displacements()
@@ -110,7 +110,7 @@ impl<T: Transport> Workflow<'_, T> {
             let from_model = fir.is_some();
             let step = match &fir {
                 Some(f) => f.masked(
-                    &ilc::update(&best.trajectory, &best.records, stride, f, &ranges, ILC_RHO),
+                    &ilc::update(&best.trajectory, &best.samples, stride, f, &ranges, ILC_RHO),
                     &mirror_step,
                 ),
                 None => mirror_step,
@@ -125,11 +125,8 @@ impl<T: Transport> Workflow<'_, T> {
                 ilc::apply(&mut traj, &base, &step, alpha)?;
                 sims += 1;
                 let sim = self.simulate(&traj, stage, sims)?;
-                self.write_out(
-                    &format!("run_{}_{sims:02}.csv", stage.name()),
-                    &run_csv_every(&sim.records, self.params.record_every),
-                )?;
-                runs.push(Signals::from_records(&sim.records, stride));
+                self.keep_run(&sim, &format!("run_{}_{sims:02}.csv", stage.name()))?;
+                runs.push(Signals::from_samples(&sim.trajectory, &sim.samples, stride));
                 if sim.metrics.accumulated_error_mm2 < before {
                     best = sim;
                     improved = true;
@@ -151,6 +148,66 @@ impl<T: Transport> Workflow<'_, T> {
         }
         let pairs: Vec<(&Signals, &Signals)> = runs.windows(2).map(|w| (&w[0], &w[1])).collect();
         self.ilc_model = ilc::identify(&pairs, n_taps).filter(ilc::Fir::usable);
+        Ok(best)
+    }
+
+    /// Re-compensation inside one objective evaluation of the feedrate stage (paper §2.2, Fig. 2) with the ILC
+    /// model identified by the compensation stage: only the nodes inside `nodes` (s-ranges, m) move, the error is
+    /// observed over `observe` (the cutting sections' stations: a node moved in a section also changes the
+    /// response after it, [`ilc::update_observed`]), and each step is tried at α = 1, ½, ¼ until the accumulated
+    /// error decreases (as the compensation stage does). At most `max_iterations` accepted steps and twice as
+    /// many co-simulations; the best run is returned (`start` when no step helps).
+    pub(super) fn recompensate_ilc(
+        &mut self,
+        start: Simulated,
+        stage: Stage,
+        max_iterations: usize,
+        nodes: &[(f64, f64)],
+        observe: &[(f64, f64)],
+        fir: &ilc::Fir,
+    ) -> Result<Simulated, StageError> {
+        let p = self.params.compensation;
+        let stride = ilc::stride(self.job.dt());
+        let mut best = start;
+        let (mut accepted, mut sims) = (0, 0);
+        let budget = 2 * max_iterations;
+        while accepted < max_iterations && sims < budget {
+            let base: Vec<Vector3<f64>> = best.trajectory.path.node_displacements().to_vec();
+            let step = ilc::update_observed(
+                &best.trajectory,
+                &best.samples,
+                stride,
+                fir,
+                nodes,
+                observe,
+                ILC_RHO,
+            );
+            let step = fir.masked(&step, &vec![Vector3::zeros(); step.len()]);
+            let before = best.metrics.accumulated_error_mm2;
+            let mut improved = false;
+            for alpha in [1.0, 0.5, 0.25] {
+                if sims >= budget {
+                    break;
+                }
+                let mut traj = best.trajectory.clone();
+                ilc::apply(&mut traj, &base, &step, alpha)?;
+                sims += 1;
+                let sim = self.simulate(&traj, stage, sims)?;
+                self.keep_run(&sim, &format!("run_{}_{sims:02}.csv", stage.name()))?;
+                if sim.metrics.accumulated_error_mm2 < before {
+                    best = sim;
+                    improved = true;
+                    break;
+                }
+            }
+            if !improved {
+                break;
+            }
+            accepted += 1;
+            if best.metrics.accumulated_error_mm2 > before * (1.0 - p.min_improvement) {
+                break;
+            }
+        }
         Ok(best)
     }
 

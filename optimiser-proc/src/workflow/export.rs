@@ -17,6 +17,22 @@ const CLEARANCE: f64 = 5e-3;
 /// in inch, at most 0.09 µm in space) every chord stays within 1 µm of the corrected path.
 pub const CHORD_TOLERANCE: f64 = 0.8e-6;
 
+/// Write the setpoints of `traj` at `dt` to `path` (`ipc_types::csv` setpoint columns), generated row by row.
+fn write_setpoints(
+    path: &std::path::Path,
+    traj: &trajectory::Trajectory,
+    dt: f64,
+) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let rows = crate::plan::stream(traj, dt).map_err(std::io::Error::other)?;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(w, "{}", ipc_types::csv::SETPOINT_COLUMNS)?;
+    for (sp, _) in rows {
+        writeln!(w, "{}", ipc_types::csv::setpoint_row(&sp))?;
+    }
+    w.flush()
+}
+
 impl<T: Transport> Workflow<'_, T> {
     /// The comment header of `corrected.nc`: what produced it (version, job, stage) and the tool.
     fn export_header(&self, stage: Stage) -> Vec<String> {
@@ -92,14 +108,12 @@ impl<T: Transport> Workflow<'_, T> {
             }
         };
         self.write_out("corrected.nc", &text)?;
-        self.write_out("corrected_setpoints.csv", &sim.plan.setpoints_csv())?;
-        let mut tcp = String::from(ipc_types::csv::TCP_COLUMNS);
-        tcp.push('\n');
-        for t in &sim.tcp {
-            tcp.push_str(&ipc_types::csv::tcp_row(t));
-            tcp.push('\n');
-        }
-        self.write_out("final_tcp.csv", &tcp)?;
+        let p = self.out.join("corrected_setpoints.csv");
+        write_setpoints(&p, traj, self.job.dt()).map_err(|e| io_err(&p, e))?;
+        self.wrote(&[&p]);
+        let p = self.out.join("final_tcp.csv");
+        crate::record::RunFiles::keep_as(&sim.files.tcp_csv, &p).map_err(|e| io_err(&p, e))?;
+        self.wrote(&[&p]);
         self.write_report(sim)
     }
 
@@ -122,7 +136,8 @@ impl<T: Transport> Workflow<'_, T> {
                 svg,
             });
         }
-        let recs = &sim.records;
+        let recs = &crate::record::read_run_csv(&sim.files.run_csv, super::MAX_READ_ROWS)
+            .map_err(|e| io_err(&sim.files.run_csv, e))?;
         let force = |k: usize| -> Vec<(f64, f64)> {
             recs.iter()
                 .map(|r| (r.t, if k < 3 { r.force[k] } else { r.force.norm() }))

@@ -10,7 +10,7 @@ use trajectory::Trajectory;
 
 use crate::sections::{narrow_to_cut, nominal_sections};
 
-use super::{error_samples, Simulated, StageError, Workflow};
+use super::{Simulated, StageError, Workflow};
 
 impl<T: Transport> Workflow<'_, T> {
     /// Stage 1: the trajectory as the CAM gave it. Fixes the common station range to the nominal engagement
@@ -19,10 +19,10 @@ impl<T: Transport> Workflow<'_, T> {
         self.station_range = self.cosim.engagement().map(|e| (e[0], e[1]));
         self.summary.station_range_mm = self.station_range.map(|(a, b)| [a * 1e3, b * 1e3]);
         let nominal = nominal_sections(&traj.path, self.station_range, self.job.program.as_ref());
-        let (plan, recs, wall_s) = self.run_once(traj)?;
+        let run = self.run_once(traj)?;
         if nominal.len() > 1 {
             // Several passes: keep where the initial run cut (the stock carries over from pass to pass).
-            let (kept, air) = narrow_to_cut(&nominal, &error_samples(&recs));
+            let (kept, air) = narrow_to_cut(&nominal, &run.samples);
             if kept.is_empty() {
                 return Err(StageError::Metrics {
                     stage: Stage::Initial,
@@ -42,7 +42,7 @@ impl<T: Transport> Workflow<'_, T> {
         } else {
             self.sections = Some(nominal);
         }
-        let sim = self.evaluate(traj, plan, recs, wall_s, Stage::Initial, 0)?;
+        let sim = self.evaluate(traj, run, Stage::Initial, 0)?;
         let n = sim.metrics.sections.len();
         self.set_status(
             Stage::Initial,

@@ -33,6 +33,7 @@
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use ipc_types::{CosimError, Transport};
@@ -43,7 +44,7 @@ use crate::compensation::CompensationParams;
 use crate::cosim::Cosim;
 use crate::metrics::{ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics};
 use crate::plan::{plan_from, Plan};
-use crate::record::{records, run_csv_every, write_file, StepRecord};
+use crate::record::{read_run_csv, write_file, RunFiles, RunSink, StepRecord};
 use crate::sections::{section_metrics, CutSection};
 
 use summary::{RunLog, StageStatus, Summary};
@@ -138,19 +139,46 @@ impl WorkflowParams {
     }
 }
 
-/// One simulated trajectory with its results.
+/// One simulated trajectory with its results. What a run keeps in memory is its error samples (56 B per step);
+/// its whole records are on disk ([`Simulated::records`]), so clones are cheap and a long program fits.
 #[derive(Debug, Clone)]
 pub struct Simulated {
     /// The trajectory (path with node displacements, profile with overlays).
     pub trajectory: Trajectory,
-    /// Its setpoints.
-    pub plan: Plan,
-    /// Per-step records.
-    pub records: Vec<StepRecord>,
+    /// The error sample of every step (t, s, e, in cut): what the metrics, the compensation and the feedrate
+    /// stage use.
+    pub samples: Arc<[ErrorSample]>,
     /// Metrics.
     pub metrics: StageMetrics,
-    /// The actual TCP state of every step (the machined part is cut along it: `final_tcp.csv`).
-    pub tcp: Vec<ipc_types::TcpState>,
+    /// The run's CSV and TCP states on disk (removed with the last clone unless a stage kept them).
+    pub files: Arc<RunFiles>,
+}
+
+/// Rows of a run CSV read back for figures and the report: every row up to this many, else every k-th.
+pub const MAX_READ_ROWS: usize = 400_000;
+
+impl Simulated {
+    /// The run's records read back from its run CSV: every step the run CSV kept (every step, or with
+    /// `--record-every` every cutting step and every N-th elsewhere).
+    pub fn records(&self) -> Result<Vec<StepRecord>, StageError> {
+        read_run_csv(&self.files.run_csv, usize::MAX).map_err(|e| StageError::Io {
+            path: self.files.run_csv.clone(),
+            message: e,
+        })
+    }
+
+    /// The run's setpoints, planned again from its trajectory (the same values as the run's).
+    pub fn plan(&self, dt: f64) -> Result<Plan, StageError> {
+        Ok(plan_from(&self.trajectory, dt)?)
+    }
+}
+
+/// What a co-simulation produced: its error samples, its files, its number of steps and its wall time (s).
+struct RunOutput {
+    samples: Vec<ErrorSample>,
+    files: RunFiles,
+    steps: usize,
+    wall_s: f64,
 }
 
 /// The workflow's state: the connection, the results folder and what was produced so far.
@@ -182,27 +210,38 @@ pub struct Workflow<'a, T: Transport> {
     written: BTreeSet<String>,
     /// Called with a line of progress text after each co-simulation.
     pub on_run: Box<dyn FnMut(&RunLog) + 'a>,
-    /// The TCP states of the last co-simulation ([`Self::run_once`]), moved into its [`Simulated`].
-    last_tcp: Vec<ipc_types::TcpState>,
+    /// Number of the next co-simulation (names its scratch files).
+    next_run: u64,
 }
+
+/// Points of one curve of a figure at most (a long run's curve keeps the largest value of each run of k
+/// consecutive points).
+const MAX_PLOT_POINTS: usize = 100_000;
+
+/// `pts` thinned to at most `max` points: of each run of k = ⌈n / max⌉ consecutive points, the one of largest
+/// value (the peaks of an error curve stay visible).
+fn thin_peaks(pts: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
+    let k = pts.len().div_ceil(max.max(1)).max(1);
+    if k == 1 {
+        return pts;
+    }
+    pts.chunks(k)
+        .filter_map(|c| {
+            c.iter()
+                .copied()
+                .reduce(|a, b| if b.1 > a.1 { b } else { a })
+        })
+        .collect()
+}
+
+/// The scratch folder of the runs' files inside the results folder.
+const SCRATCH: &str = ".runs";
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> StageError {
     StageError::Io {
         path: path.to_path_buf(),
         message: e.to_string(),
     }
-}
-
-/// Error samples of a run's records (error reference: the nominal path at the commanded s).
-fn error_samples(recs: &[StepRecord]) -> Vec<ErrorSample> {
-    recs.iter()
-        .map(|r| ErrorSample {
-            t: r.t,
-            s: r.s,
-            error: r.error(),
-            in_cut: r.in_cut,
-        })
-        .collect()
 }
 
 /// The job's nominal trajectory and its setpoints. What the job means for the robot (reach) and the cutter
@@ -243,6 +282,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
         };
         // The folder holds one run's files only: remove what a previous run of this tool wrote there.
         manifest::remove_previous(out);
+        let _ = std::fs::remove_dir_all(out.join(SCRATCH));
         Self {
             cosim,
             job,
@@ -256,7 +296,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             started: Instant::now(),
             written: BTreeSet::new(),
             on_run: Box::new(|_| {}),
-            last_tcp: Vec::new(),
+            next_run: 1,
         }
     }
 
@@ -267,35 +307,64 @@ impl<'a, T: Transport> Workflow<'a, T> {
         stage: Stage,
         iteration: usize,
     ) -> Result<Simulated, StageError> {
-        let (plan, recs, wall_s) = self.run_once(traj)?;
-        self.evaluate(traj, plan, recs, wall_s, stage, iteration)
+        let run = self.run_once(traj)?;
+        self.evaluate(traj, run, stage, iteration)
     }
 
-    /// Co-simulate a trajectory once: its plan, its records and the wall time of the run (s).
-    fn run_once(&mut self, traj: &Trajectory) -> Result<(Plan, Vec<StepRecord>, f64), StageError> {
-        let plan = plan_from(traj, self.job.dt())?;
+    /// Co-simulate a trajectory once, its setpoints generated and its records written to disk as the steps go
+    /// ([`RunSink`]): in memory only the error samples.
+    fn run_once(&mut self, traj: &Trajectory) -> Result<RunOutput, StageError> {
+        let dt = self.job.dt();
+        let setpoints = crate::plan::stream(traj, dt)?;
+        let steps = setpoints.len();
+        let files = RunFiles::new(&self.out.join(SCRATCH), self.next_run);
+        self.next_run += 1;
+        let io = |(path, e): (PathBuf, std::io::Error)| io_err(&path, e);
+        let mut sink = RunSink::create(
+            files,
+            steps,
+            self.params.record_every,
+            self.job.spindle_speed(),
+        )
+        .map_err(io)?;
+        // Each setpoint with its nominal position, from when it is sent until its step completes (the window
+        // ahead of the robot).
+        let ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
         let t0 = Instant::now();
-        let trace = self.cosim.run(&plan.setpoints, plan.dt, |_| {})?;
+        self.cosim.run_streamed(
+            steps as u64,
+            dt,
+            setpoints.map(|(sp, nom)| {
+                ahead.borrow_mut().push_back((sp, nom));
+                sp
+            }),
+            |n, tcp, f| {
+                if let Some((sp, nom)) = ahead.borrow_mut().pop_front() {
+                    sink.step(n as usize, &sp, &nom, tcp, f);
+                }
+            },
+        )?;
         let wall_s = t0.elapsed().as_secs_f64();
-        let recs = records(&plan, &trace, self.job.spindle_speed());
-        self.last_tcp = trace.tcp;
-        Ok((plan, recs, wall_s))
+        let (samples, files) = sink.finish().map_err(io)?;
+        Ok(RunOutput {
+            samples,
+            files,
+            steps,
+            wall_s,
+        })
     }
 
     /// The metrics of a run on the workflow's sections, logged as one co-simulation of `stage`.
     fn evaluate(
         &mut self,
         traj: &Trajectory,
-        plan: Plan,
-        recs: Vec<StepRecord>,
-        wall_s: f64,
+        run: RunOutput,
         stage: Stage,
         iteration: usize,
     ) -> Result<Simulated, StageError> {
-        let cycle = (plan.setpoints.len().saturating_sub(1)) as f64 * plan.dt;
-        let samples = error_samples(&recs);
+        let cycle = (run.steps.saturating_sub(1)) as f64 * self.job.dt();
         let metrics = section_metrics(
-            &samples,
+            &run.samples,
             cycle,
             &self.params.metrics,
             self.sections.as_deref(),
@@ -307,30 +376,34 @@ impl<'a, T: Transport> Workflow<'a, T> {
             cord_error_um: metrics.cord_error_um,
             accumulated_error_mm2: metrics.accumulated_error_mm2,
             share_below_threshold: metrics.share_below_threshold,
-            wall_s,
+            wall_s: run.wall_s,
         };
         (self.on_run)(&log);
         self.summary.runs.push(log);
         self.summary.co_simulations += 1;
         Ok(Simulated {
             trajectory: traj.clone(),
-            plan,
-            records: recs,
+            samples: run.samples.into(),
             metrics,
-            tcp: std::mem::take(&mut self.last_tcp),
+            files: Arc::new(run.files),
         })
+    }
+
+    /// Keep the run CSV of `sim` in the results folder as `name` (listed in the manifest).
+    fn keep_run(&mut self, sim: &Simulated, name: &str) -> Result<(), StageError> {
+        let to = self.out.join(name);
+        RunFiles::keep_as(&sim.files.run_csv, &to).map_err(|e| io_err(&to, e))?;
+        self.written.insert(name.to_string());
+        Ok(())
     }
 
     /// Record a finished stage: its CSV, the summary (with the gains of every stage so far) and the figures of
     /// the stages so far — all of it stays on disk if a later stage fails.
     fn finish_stage(&mut self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
         let name = stage.name();
-        self.write_out(
-            &format!("run_{name}.csv"),
-            &run_csv_every(&sim.records, self.params.record_every),
-        )?;
+        self.keep_run(sim, &format!("run_{name}.csv"))?;
         let mut metrics = sim.metrics.clone();
-        metrics.vibration = crate::vibration::vibration(&sim.records);
+        metrics.vibration = crate::vibration::vibration(&sim.samples);
         if let Some(v) = metrics.vibration.filter(|v| v.growing) {
             tracing::warn!(
                 "{name}: the vibration grows while cutting ({:.1} → {:.1} µm RMS, σ = {:.1} /s): possible \
@@ -407,7 +480,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             .map(|(n, s)| {
                 // Over the common station range (the error of the path where the tool meets the stock), else
                 // the in-cut samples.
-                let keep = |r: &StepRecord| match &self.sections {
+                let keep = |r: &ErrorSample| match &self.sections {
                     Some(secs) => secs.iter().any(|c| match c.stations {
                         Some((a, b)) => r.s >= a && r.s <= b,
                         None => r.in_cut && r.s >= c.run.0 && r.s <= c.run.1,
@@ -415,12 +488,12 @@ impl<'a, T: Transport> Workflow<'a, T> {
                     None => r.in_cut,
                 };
                 let pts = s
-                    .records
+                    .samples
                     .iter()
                     .filter(|r| keep(r))
                     .map(|r| (r.s, r.error().norm()))
                     .collect();
-                (n.name(), pts)
+                (n.name(), thin_peaks(pts, MAX_PLOT_POINTS))
             })
             .collect();
         let refs: Vec<(&str, &[(f64, f64)])> =
@@ -437,13 +510,22 @@ impl<'a, T: Transport> Workflow<'a, T> {
             .collect();
         let stem = self.out.join("error_distribution");
         files.push(crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?);
+        let dt = self.job.dt();
         let feeds: Vec<(&str, Vec<(f64, f64)>)> = sims
             .iter()
             .map(|(n, s)| {
-                (
-                    n.name(),
-                    s.plan.setpoints.iter().map(|p| (p.s, p.feed)).collect(),
-                )
+                // The profile at the run's steps (every k-th of a long run): s and ṡ as in its setpoints.
+                let profile = &s.trajectory.profile;
+                let steps = s.samples.len();
+                let k = steps.div_ceil(MAX_PLOT_POINTS).max(1);
+                let pts = (0..steps)
+                    .step_by(k)
+                    .map(|i| {
+                        let st = profile.eval(i as f64 * dt);
+                        (st.s, st.s_dot)
+                    })
+                    .collect();
+                (n.name(), pts)
             })
             .collect();
         let refs: Vec<(&str, &[(f64, f64)])> =

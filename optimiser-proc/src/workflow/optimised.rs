@@ -3,6 +3,10 @@
 //! areas ([`crate::feedrate::troubled`]); each gets one local LSPB speed level (an overlay of the profile,
 //! Eq. 5), chosen by a bounded Nelder–Mead search ([`crate::feedrate::simplex`]) on the accumulated error
 //! (Eq. 7) after re-compensating the sections at every evaluation — optionally weighted by the cycle time.
+//! With the ILC compensation the re-compensation takes ILC steps with the compensation stage's identified model
+//! on the nodes of the sections (± `recompensation_margin`), the error observed over the whole cutting section
+//! (what a node moved in a section changes after it counts), each with a line search
+//! (`Workflow::recompensate_ilc`); with mirroring it mirrors inside the sections.
 
 use ipc_types::Transport;
 use job::Stage;
@@ -11,6 +15,8 @@ use crate::feedrate::{
     centred_moving_average, minimise, troubled_sections, FeedrateError, NelderMeadParams,
     OptimiseError, TroubledAreaParams,
 };
+
+use crate::compensation::CompensationMethod;
 
 use super::summary::FeedrateReport;
 use super::{Simulated, StageError, Workflow};
@@ -24,8 +30,12 @@ pub struct FeedrateParams {
     pub troubled: TroubledAreaParams,
     /// Feed bounds as fractions of the nominal feed. Default [0.5, 1.5].
     pub bounds: [f64; 2],
-    /// Mirroring iterations inside each objective evaluation (re-compensation of the sections). Default 2.
+    /// Re-compensation iterations inside each objective evaluation (paper Fig. 2): with the ILC (the default
+    /// compensation) accepted ILC steps, each with its line search, with mirroring mirroring iterations. Default 2.
     pub recompensation_iterations: usize,
+    /// Margin on both sides of each troubled section inside which the ILC re-compensation moves the nodes (m).
+    /// Default 2e-3 (two node spacings).
+    pub recompensation_margin: f64,
     /// Nelder–Mead settings (evaluation budget default 16).
     pub nelder_mead: NelderMeadParams,
     /// Weight w of the cycle time in the objective (–), default 0 as in the paper:
@@ -44,6 +54,7 @@ impl Default for FeedrateParams {
             troubled: Default::default(),
             bounds: [0.5, 1.5],
             recompensation_iterations: 2,
+            recompensation_margin: 2e-3,
             nelder_mead,
             cycle_time_weight: 0.0,
         }
@@ -59,7 +70,7 @@ impl<T: Transport> Workflow<'_, T> {
         compensated: &Simulated,
         fp: &FeedrateParams,
     ) -> Result<Simulated, StageError> {
-        let recs = &compensated.records;
+        let recs = &compensated.samples;
         let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
         let s: Vec<f64> = recs.iter().map(|r| r.s).collect();
         let e: Vec<f64> = recs.iter().map(|r| r.error().norm()).collect();
@@ -91,7 +102,7 @@ impl<T: Transport> Workflow<'_, T> {
         // (the start and stop ramps of each pass, the stops inside it, the programmed feed changes).
         let tr = compensated.trajectory.profile.transitions();
         let mut sections = Vec::new();
-        for (a, b) in ranges {
+        for &(a, b) in &ranges {
             let mut lo = a;
             for t in tr.iter().filter(|t| t.s_end > a && t.s_start < b) {
                 if t.s_start > lo {
@@ -135,6 +146,12 @@ impl<T: Transport> Workflow<'_, T> {
         }
         let secs: Vec<(f64, f64)> = sections.iter().map(|x| (x.s_a, x.s_b)).collect();
         let n = secs.len();
+        // The nodes the ILC re-compensation moves: each section and a margin on both sides, where an outside
+        // overlay puts its blends and where the robot's lag carries the change of force.
+        let widened: Vec<(f64, f64)> = secs
+            .iter()
+            .map(|(a, b)| (a - fp.recompensation_margin, b + fp.recompensation_margin))
+            .collect();
         let lo = vec![fp.bounds[0] * v; n];
         let hi = vec![fp.bounds[1] * v; n];
         let x0 = vec![v; n];
@@ -163,12 +180,23 @@ impl<T: Transport> Workflow<'_, T> {
                 }
                 let k = self.summary.runs.len();
                 let first = self.simulate(&traj, Stage::Optimised, k)?;
-                let sim = self.compensate_from(
-                    first,
-                    Stage::Optimised,
-                    fp.recompensation_iterations,
-                    Some(&secs),
-                )?;
+                let sim = match self.ilc_model.clone() {
+                    Some(fir) if self.params.compensation.method == CompensationMethod::Ilc => self
+                        .recompensate_ilc(
+                            first,
+                            Stage::Optimised,
+                            fp.recompensation_iterations,
+                            &widened,
+                            &ranges,
+                            &fir,
+                        )?,
+                    _ => self.compensate_from(
+                        first,
+                        Stage::Optimised,
+                        fp.recompensation_iterations,
+                        Some(&secs),
+                    )?,
+                };
                 let t_ratio =
                     sim.metrics.cycle_time_s / compensated.metrics.cycle_time_s.max(1e-12);
                 let f = sim.metrics.accumulated_error_mm2
