@@ -97,7 +97,10 @@ pub fn forward_kinematics(model: &FlexibleModel, data: &mut FlexibleData) {
     let mut world = base_placement(model);
     for j in 0..model.chain.len() {
         let x = joint_transform(model, j, data.q[j]);
-        world = world.compose(&x);
+        world = match model.chain[j].elementary {
+            Some(k) => x.composed_after_coordinate(&world, k),
+            None => world.compose(&x),
+        };
         data.joint_pose[j] = x;
         data.world_pose[j] = world;
     }
@@ -139,15 +142,23 @@ fn forward_pass_with(
         let cj = &model.chain[j];
         let x = if positions {
             let x = joint_transform(model, j, data.q[j]);
-            world = world.compose(&x);
+            world = match cj.elementary {
+                Some(k) => x.composed_after_coordinate(&world, k),
+                None => world.compose(&x),
+            };
             data.joint_pose[j] = x;
             data.world_pose[j] = world;
             x
         } else {
             data.joint_pose[j]
         };
-        let (wc, vc) = x.motion_to_child(&w, &v);
-        let (awc, avc) = x.motion_to_child(&aw, &av);
+        let ((wc, vc), (awc, avc)) = match cj.elementary {
+            Some(k) => (
+                x.motion_to_child_coordinate(k, &w, &v),
+                x.motion_to_child_coordinate(k, &aw, &av),
+            ),
+            None => (x.motion_to_child(&w, &v), x.motion_to_child(&aw, &av)),
+        };
         let (qd, qdd) = (data.qd[j], data.qdd[j]);
         match cj.kind {
             JointKind::Revolute => {
@@ -209,7 +220,11 @@ pub fn rnea(model: &FlexibleModel, data: &mut FlexibleData, wrench: &Wrench, gra
             JointKind::Prismatic => cj.axis.dot(&data.force_f[j]),
         };
         if j > 0 {
-            let (pn, pf) = data.joint_pose[j].force_to_parent(&data.force_n[j], &data.force_f[j]);
+            let x = &data.joint_pose[j];
+            let (pn, pf) = match cj.elementary {
+                Some(k) => x.force_to_parent_coordinate(k, &data.force_n[j], &data.force_f[j]),
+                None => x.force_to_parent(&data.force_n[j], &data.force_f[j]),
+            };
             data.force_n[j - 1] += pn;
             data.force_f[j - 1] += pf;
         }

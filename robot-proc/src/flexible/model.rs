@@ -74,6 +74,11 @@ pub struct ChainJoint {
     pub coordinate_axis: Option<usize>,
     /// Whether `placement.rot` is the identity (every free joint), so the joint's rotation is its own.
     pub unrotated: bool,
+    /// `coordinate_axis` when the placement is moreover the identity (`pos` = 0 too: the virtual joints and
+    /// the beams' node rotations about coordinate axes): the joint's placement is then an elementary rotation
+    /// at the origin, which the recursions compose and transform vectors by with fewer operations
+    /// ([`super::spatial::Placement::composed_after_coordinate`]).
+    pub elementary: Option<usize>,
 }
 
 impl ChainJoint {
@@ -90,6 +95,7 @@ impl ChainJoint {
                 .position(|e| *e == axis),
             JointKind::Prismatic => None,
         };
+        let unrotated = placement.rot == Matrix3::identity();
         Self {
             placement,
             kind,
@@ -97,7 +103,8 @@ impl ChainJoint {
             coord,
             inertia,
             coordinate_axis,
-            unrotated: placement.rot == Matrix3::identity(),
+            unrotated,
+            elementary: coordinate_axis.filter(|_| unrotated && placement.pos == Vector3::zeros()),
         }
     }
 }

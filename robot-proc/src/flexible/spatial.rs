@@ -65,6 +65,87 @@ impl Placement {
         let rf = self.rot * f;
         (self.rot * n + self.pos.cross(&rf), rf)
     }
+    /// For a joint placement that is a rotation about coordinate axis `k` at the origin (`pos` = 0, `rot` =
+    /// [`coordinate_rotation`]): `parent ∘ self`, i.e. [`Placement::compose`] of `parent` with it, without the
+    /// products by its zeros and ones (the same values, up to the sign of an exact zero).
+    #[inline]
+    pub fn composed_after_coordinate(&self, parent: &Placement, k: usize) -> Placement {
+        match k {
+            0 => self.composed_after::<1, 2>(parent),
+            1 => self.composed_after::<2, 0>(parent),
+            _ => self.composed_after::<0, 1>(parent),
+        }
+    }
+    #[inline(always)]
+    fn composed_after<const I: usize, const J: usize>(&self, parent: &Placement) -> Placement {
+        let r = &self.rot;
+        let a = &parent.rot;
+        let mut rot = *a;
+        let (rii, rij, rji, rjj) = (r[(I, I)], r[(I, J)], r[(J, I)], r[(J, J)]);
+        for m in 0..3 {
+            let (ami, amj) = (a[(m, I)], a[(m, J)]);
+            rot[(m, I)] = ami * rii + amj * rji;
+            rot[(m, J)] = ami * rij + amj * rjj;
+        }
+        Placement {
+            rot,
+            pos: parent.pos,
+        }
+    }
+    /// [`Placement::motion_to_child`] of a rotation about coordinate axis `k` at the origin (as
+    /// [`Placement::composed_after_coordinate`]): (Rᵀω, Rᵀv), the same values.
+    #[inline]
+    pub fn motion_to_child_coordinate(
+        &self,
+        k: usize,
+        w: &Vector3<f64>,
+        v: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        match k {
+            0 => self.plane_mul::<1, 2, true>(w, v),
+            1 => self.plane_mul::<2, 0, true>(w, v),
+            _ => self.plane_mul::<0, 1, true>(w, v),
+        }
+    }
+    /// [`Placement::force_to_parent`] of a rotation about coordinate axis `k` at the origin: (R n, R f), the
+    /// same values.
+    #[inline]
+    pub fn force_to_parent_coordinate(
+        &self,
+        k: usize,
+        n: &Vector3<f64>,
+        f: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        match k {
+            0 => self.plane_mul::<1, 2, false>(n, f),
+            1 => self.plane_mul::<2, 0, false>(n, f),
+            _ => self.plane_mul::<0, 1, false>(n, f),
+        }
+    }
+    /// (R·a, R·b), or (Rᵀ·a, Rᵀ·b) with `T`, for R a rotation in the plane of axes (I, J) (the third axis
+    /// k: R_kk = 1, the other entries of row and column k zero): the two products of each turned component,
+    /// summed as the full product sums them (its other terms are exact zeros), and the k component as it is.
+    #[inline(always)]
+    fn plane_mul<const I: usize, const J: usize, const T: bool>(
+        &self,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let r = &self.rot;
+        let (rii, rjj) = (r[(I, I)], r[(J, J)]);
+        let (rij, rji) = if T {
+            (r[(J, I)], r[(I, J)])
+        } else {
+            (r[(I, J)], r[(J, I)])
+        };
+        let turn = |v: &Vector3<f64>| {
+            let mut out = *v;
+            out[I] = rii * v[I] + rij * v[J];
+            out[J] = rji * v[I] + rjj * v[J];
+            out
+        };
+        (turn(a), turn(b))
+    }
     /// The 6×6 motion transform child_X_parent (rows/cols ordered (ω, v)).
     pub fn motion_matrix_to_child(&self) -> nalgebra::Matrix6<f64> {
         let rt = self.rot.transpose();
