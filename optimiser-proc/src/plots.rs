@@ -1,7 +1,8 @@
 //! Result figures of the paper's section 3, drawn with plotters as SVG and PNG: the TCP error ‖e‖ along the path
 //! for several trajectories with the 50 µm threshold (Fig. 3 and Fig. 4b), the distribution of the error in 50 µm
-//! groups with the cumulative share of the path below each group edge (Fig. 5), and the feed profile along the path
-//! (Fig. 4a).
+//! groups with the cumulative share of the path below each group edge (Fig. 5), the feed profile along the path
+//! (Fig. 4a), and (issue 14) the spindle torque and power over time: τ = −M·z_tcp, the milling moment about the TCP
+//! along the tool axis, and P = τ·Ω (Altintas, *Manufacturing Automation*, §2.2: T_c = R·ΣF_t, P_c = T_c·Ω).
 //!
 //! Inputs are SI (m, m/s); the axes are drawn in mm, µm and mm/s. Each function writes `<stem>.svg` and
 //! `<stem>.png` (creating the parent folder) and returns their paths. Text is laid out with the system's sans-serif
@@ -109,6 +110,38 @@ pub fn plot_speed_profile(
         x_desc: "s (mm)",
         y_desc: "feed (mm/s)",
         series: convert_series(path_stem, series, 1e3, 1e3)?,
+        hline: None,
+    };
+    render(path_stem, SIZE, &chart)
+}
+
+/// Spindle torque over time (issue 14): `series` holds (label, points) with points (t in s, torque in N·m) — the
+/// cutting torque about the tool axis, −M·z_tcp of the milling moment, positive while cutting; drawn as is.
+pub fn plot_spindle_torque(
+    path_stem: &Path,
+    series: &[(&str, &[(f64, f64)])],
+) -> Result<PlotFiles, PlotError> {
+    let chart = LineChart {
+        title: "Spindle torque over time",
+        x_desc: "t (s)",
+        y_desc: "torque (N·m)",
+        series: convert_series(path_stem, series, 1.0, 1.0)?,
+        hline: None,
+    };
+    render(path_stem, SIZE, &chart)
+}
+
+/// Spindle power over time (issue 14): `series` holds (label, points) with points (t in s, power in W) — torque
+/// × spindle angular speed, the power the cut takes from the spindle; drawn in W.
+pub fn plot_spindle_power(
+    path_stem: &Path,
+    series: &[(&str, &[(f64, f64)])],
+) -> Result<PlotFiles, PlotError> {
+    let chart = LineChart {
+        title: "Spindle power over time",
+        x_desc: "t (s)",
+        y_desc: "power (W)",
+        series: convert_series(path_stem, series, 1.0, 1.0)?,
         hline: None,
     };
     render(path_stem, SIZE, &chart)

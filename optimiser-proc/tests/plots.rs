@@ -1,11 +1,13 @@
 //! Pins that the three result figures (error along s, distribution, feed profile) are written as SVG and PNG with
-//! readable content (legend text in the SVG, non-trivial PNG) and that bad input is an error, not a panic.
+//! readable content (legend text in the SVG, non-trivial PNG) and that bad input is an error, not a panic; the
+//! spindle torque and power figures alike, on the closed-form torque of a two-flute cutter at half immersion.
 
 use std::path::PathBuf;
 
 use optimiser_proc::metrics::Histogram;
 use optimiser_proc::plots::{
-    plot_distribution, plot_error_along_s, plot_speed_profile, PlotError, PlotFiles,
+    plot_distribution, plot_error_along_s, plot_speed_profile, plot_spindle_power,
+    plot_spindle_torque, PlotError, PlotFiles,
 };
 
 fn out_dir(name: &str) -> PathBuf {
@@ -130,4 +132,74 @@ fn bad_series_are_errors() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(&blocker, b"x").unwrap();
     assert!(plot_error_along_s(&blocker.join("sub/fig"), &s, 50e-6).is_err());
+}
+
+/// Spindle torque (N·m) of a two-flute D10 cutter in a half-immersion shoulder at 11 250 rpm, tooth by tooth:
+/// T(φ) = R·Σ_j a·(K_tc·f_z·sin φ_j + K_te) over the teeth φ_j ∈ [90°, 180°] (Altintas, §2.2), 0 before the
+/// entry at t = 0.02 s; with the power τ·Ω.
+fn spindle_signal() -> [Vec<(f64, f64)>; 2] {
+    let omega = 11250.0 * std::f64::consts::TAU / 60.0;
+    let (r, a, fz, ktc, kte) = (5e-3, 2e-3, 1e-4, 733.5e6, 13e3);
+    let torque: Vec<(f64, f64)> = (0..1000)
+        .map(|k| {
+            let t = k as f64 * 1e-4;
+            let tq = if t < 0.02 {
+                0.0
+            } else {
+                (0..2)
+                    .map(|j| {
+                        let phi = (omega * t + j as f64 * std::f64::consts::PI)
+                            .rem_euclid(std::f64::consts::TAU);
+                        if (std::f64::consts::FRAC_PI_2..=std::f64::consts::PI).contains(&phi) {
+                            r * a * (ktc * fz * phi.sin() + kte)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .sum()
+            };
+            (t, tq)
+        })
+        .collect();
+    let power = torque.iter().map(|&(t, q)| (t, q * omega)).collect();
+    [torque, power]
+}
+
+#[test]
+fn spindle_torque_and_power_figures() {
+    let dir = out_dir("spindle");
+    let [torque, power] = spindle_signal();
+    // The signal itself: peak torque R·a·(K_tc·f_z + K_te) = 0.8635 N·m, power up to 1017 W.
+    let peak = torque.iter().map(|p| p.1).fold(0.0, f64::max);
+    assert!(
+        (peak - 5e-3 * 2e-3 * (733.5e6 * 1e-4 + 13e3)).abs() < 1e-3,
+        "{peak}"
+    );
+    let t: [(&str, &[(f64, f64)]); 1] = [("compensated", &torque)];
+    let files = plot_spindle_torque(&dir.join("spindle_torque"), &t).unwrap();
+    check(
+        &files,
+        &["compensated", "Spindle torque over time", "torque (N·m)"],
+    );
+    let p: [(&str, &[(f64, f64)]); 1] = [("compensated", &power)];
+    let files = plot_spindle_power(&dir.join("spindle_power"), &p).unwrap();
+    check(
+        &files,
+        &["compensated", "Spindle power over time", "power (W)"],
+    );
+    // The power axis reaches the peak power (ticks up to at least 800 W).
+    let svg = std::fs::read_to_string(&files.svg).unwrap();
+    assert!(
+        svg.contains(">\n800\n<") || svg.contains(">800<"),
+        "800 W tick"
+    );
+    // Non-finite or empty data is refused.
+    let nan = [(0.0, f64::NAN)];
+    let s: [(&str, &[(f64, f64)]); 1] = [("x", &nan)];
+    assert!(matches!(
+        plot_spindle_torque(&dir.join("n"), &s),
+        Err(PlotError::InvalidInput { .. })
+    ));
+    let empty: [(&str, &[(f64, f64)]); 1] = [("x", &[])];
+    assert!(plot_spindle_power(&dir.join("e"), &empty).is_err());
 }

@@ -92,3 +92,62 @@ fn report_is_self_contained_with_every_figure_inline() {
         assert!(html.contains(t), "{t} in the report");
     }
 }
+
+#[test]
+fn spindle_series_plotted_figures_and_sparse_series() {
+    use nalgebra::Vector3;
+    use optimiser_proc::outputs::report::{spindle_series, PLOTTED};
+    use optimiser_proc::record::StepRecord;
+    // The spindle load series are the records' torque and power against time.
+    let recs: Vec<StepRecord> = (0..5)
+        .map(|k| StepRecord {
+            t: k as f64 * 1e-4,
+            s: 0.0,
+            feed: 0.0375,
+            nominal: Vector3::zeros(),
+            commanded: Vector3::zeros(),
+            actual: Vector3::zeros(),
+            force: Vector3::zeros(),
+            in_cut: true,
+            max_chip: 0.0,
+            removed_volume: 0.0,
+            spindle_torque: 0.3 * k as f64,
+            spindle_power: 0.3 * k as f64 * 1178.1,
+        })
+        .collect();
+    let [torque, power] = spindle_series(&recs);
+    assert_eq!(torque[3], (recs[3].t, recs[3].spindle_torque));
+    assert_eq!(power[4], (recs[4].t, recs[4].spindle_power));
+    assert_eq!((torque.len(), power.len()), (5, 5));
+    // The report inlines the spindle figures beside the error, distribution and speed figures, each once.
+    let stems: Vec<&str> = PLOTTED.iter().map(|p| p.0).collect();
+    for s in [
+        "error_along_s",
+        "error_distribution",
+        "speed_profile",
+        "spindle_torque",
+        "spindle_power",
+    ] {
+        assert_eq!(stems.iter().filter(|x| **x == s).count(), 1, "{s}");
+    }
+    // A series of one value (one program line) is drawn as a marker in the middle of the chart; an empty chart
+    // keeps finite axis labels.
+    let one = line_chart(
+        "program line",
+        "max |e| (µm)",
+        &[("e", "#d62728", vec![(7.0, 9.2)])],
+    );
+    assert!(
+        one.contains("<circle cx=\"380.0\" cy=\"160.0\" r=\"5\""),
+        "{one}"
+    );
+    let none = line_chart("x", "y", &[("e", "#d62728", vec![])]);
+    assert!(
+        !none.contains("<circle") && !none.contains("e308"),
+        "{none}"
+    );
+    assert!(
+        none.contains(">0.000<") && none.contains(">1.000<"),
+        "{none}"
+    );
+}

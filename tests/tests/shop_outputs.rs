@@ -57,6 +57,9 @@ fn results_hold_the_machined_part_as_a_closed_stl_in_mm_in_the_program_frame() {
         "final_tcp.csv",
         "final_forces.csv",
         "report.html",
+        "robot/joints.csv",
+        "robot/corrected.val3",
+        "robot/corrected.mod",
     ] {
         assert!(out.join(f).is_file(), "{f} in results");
     }
@@ -73,9 +76,12 @@ fn results_hold_the_machined_part_as_a_closed_stl_in_mm_in_the_program_frame() {
     {
         assert!((v - w).abs() < 1e-3, "box {lo:?} {hi:?}");
     }
-    // The report: self-contained, its six figures inline (no browser here: checked structurally).
+    // The report: self-contained, its figures inline (checked structurally here; rendered in a browser by
+    // tests/report_browser.rs).
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert_eq!(html.matches("<svg").count(), 6, "every figure inline");
+    let figures = html.matches("<figure>").count();
+    assert!(figures >= 6, "{figures} figures");
+    assert_eq!(html.matches("<svg").count(), figures, "every figure inline");
     assert_eq!(html.matches("<svg").count(), html.matches("</svg>").count());
     for bad in ["<script", "src=", "<img", "<link"] {
         assert!(!html.contains(bad), "self-contained: {bad}");

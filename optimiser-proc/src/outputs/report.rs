@@ -1,12 +1,37 @@
 //! `report.html`: one self-contained page of a run for the engineer (issue 14) — no script, no network, every
 //! figure inline as SVG: the job, the stages table (the paper's Table 2 figures and gains), what each stage did
 //! or why it did nothing, the per-section table with its program lines, the error per program line, and the
-//! figures: error along s, error distribution, speed profile (the plotters figures of [`crate::plots`],
-//! inlined), milling force over time, toolpath in XY coloured by the error (drawn here).
+//! figures: error along s, error distribution, speed profile, spindle torque and power over time (the plotters
+//! figures of [`crate::plots`] listed in [`PLOTTED`], inlined; torque τ = −M·z_tcp and power τ·Ω per step:
+//! [`spindle_series`]), milling force over time, toolpath in XY coloured by the error (drawn here). Every
+//! figure is scaled to the page width (`figure svg {max-width: 100%}`); a sparse series (≤ 100 points) is
+//! drawn with a marker at each point, so a single value still shows.
 
 use std::fmt::Write;
 
 use serde_json::Value;
+
+use crate::record::StepRecord;
+
+/// The plotters figures of the results folder ([`crate::plots`], `<stem>.svg` beside `<stem>.png`) the report
+/// inlines, in this order: (file stem, caption).
+pub const PLOTTED: [(&str, &str); 5] = [
+    ("error_along_s", "Error along s (every stage)"),
+    ("error_distribution", "Error distribution"),
+    ("speed_profile", "Speed profile"),
+    ("spindle_torque", "Spindle torque over time (every stage)"),
+    ("spindle_power", "Spindle power over time (every stage)"),
+];
+
+/// The spindle load of a run's records over time, for [`crate::plots::plot_spindle_torque`] and
+/// [`crate::plots::plot_spindle_power`]: (t s, torque N·m) and (t s, power W) of every record
+/// ([`StepRecord::spindle_torque`]: −M·z_tcp, positive while cutting; power = torque × spindle speed).
+pub fn spindle_series(recs: &[StepRecord]) -> [Vec<(f64, f64)>; 2] {
+    [
+        recs.iter().map(|r| (r.t, r.spindle_torque)).collect(),
+        recs.iter().map(|r| (r.t, r.spindle_power)).collect(),
+    ]
+}
 
 /// One figure: title and SVG text.
 pub struct Figure {
@@ -53,11 +78,15 @@ pub fn line_chart(title_x: &str, title_y: &str, series: &[Series]) -> String {
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    // A single value is drawn in the middle of a unit range.
     if x1 <= x0 {
-        x1 = x0 + 1.0;
+        (x0, x1) = (x0 - 0.5, x0 + 0.5);
     }
     if y1 <= y0 {
-        y1 = y0 + 1.0;
+        (y0, y1) = (y0 - 0.5, y0 + 0.5);
     }
     let sx = |x: f64| m + (x - x0) / (x1 - x0) * (w - 2.0 * m);
     let sy = |y: f64| h - m - (y - y0) / (y1 - y0) * (h - 2.0 * m);
@@ -100,13 +129,31 @@ pub fn line_chart(title_x: &str, title_y: &str, series: &[Series]) -> String {
                 sy(y)
             );
         }
+        // A sparse series (one value per program line, say) also gets a marker at each point: a single
+        // point draws no line.
+        if pts.len() <= 100 {
+            for &(x, y) in pts {
+                let _ = write!(
+                    s,
+                    "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"5\" fill=\"{colour}\"/>",
+                    sx(x),
+                    sy(y)
+                );
+            }
+        }
+        // Legend: a swatch of the series' colour, the name in black.
+        let lx = m + 8.0 + 110.0 * k as f64;
         let _ = write!(
             s,
             "<path d=\"{d}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.2\"/>\
-             <text x=\"{}\" y=\"{}\" font-size=\"11\" fill=\"{colour}\">{}</text>",
-            m + 8.0 + 110.0 * k as f64,
+             <line x1=\"{x:.1}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"{colour}\" stroke-width=\"3\"/>\
+             <text x=\"{:.1}\" y=\"{}\" font-size=\"11\">{}</text>",
+            lx + 12.0,
+            lx + 16.0,
             m - 8.0,
-            esc(name)
+            esc(name),
+            x = lx,
+            y = m - 12.0,
         );
     }
     s.push_str("</svg>");
@@ -152,7 +199,7 @@ pub fn report_html(summary: &Value, lines: &[LineRow], figures: &[Figure]) -> St
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Correction report</title>\
          <style>body{font-family:sans-serif;max-width:1000px;margin:auto}table{border-collapse:collapse}\
          td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}\
-         td.l{text-align:left}figure{margin:1em 0}</style></head><body>\n",
+         td.l{text-align:left}figure{margin:1em 0}figure svg{max-width:100%;height:auto}</style></head><body>\n",
     );
     let job = summary.get("job").and_then(Value::as_str).unwrap_or("");
     let _ = writeln!(
