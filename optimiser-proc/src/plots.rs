@@ -147,6 +147,67 @@ pub fn plot_spindle_power(
     render(path_stem, SIZE, &chart)
 }
 
+/// Spindle torque and power over time of each stage's run, read back from the stages' run CSVs (`runs`: stage
+/// name and run CSV path; at most `max_rows` rows of each, [`crate::record::read_run_csv`]): writes
+/// `spindle_torque.{svg,png}` ([`plot_spindle_torque`]) and `spindle_power.{svg,png}` ([`plot_spindle_power`])
+/// into `dir`. Each series is reduced to at most `max_points` points by the minimum and the maximum of each of
+/// `max_points / 2` equal groups of rows, so the tooth-by-tooth peaks stay in the figure (a plain every-k-th
+/// decimation aliases the tooth frequency). A CSV that cannot be read is [`PlotError::InvalidInput`] at its
+/// file and line.
+pub fn plot_spindle_load(
+    dir: &Path,
+    runs: &[(&str, &Path)],
+    max_rows: usize,
+    max_points: usize,
+) -> Result<[PlotFiles; 2], PlotError> {
+    let mut torque = Vec::with_capacity(runs.len());
+    let mut power = Vec::with_capacity(runs.len());
+    for (name, csv) in runs {
+        let recs = crate::record::read_run_csv(csv, max_rows).map_err(|message| {
+            PlotError::InvalidInput {
+                path: csv.to_path_buf(),
+                message,
+            }
+        })?;
+        let [t, p] = crate::outputs::report::spindle_series(&recs);
+        torque.push((*name, min_max(&t, max_points)));
+        power.push((*name, min_max(&p, max_points)));
+    }
+    let t: Vec<(&str, &[(f64, f64)])> = torque.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+    let p: Vec<(&str, &[(f64, f64)])> = power.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+    Ok([
+        plot_spindle_torque(&dir.join("spindle_torque"), &t)?,
+        plot_spindle_power(&dir.join("spindle_power"), &p)?,
+    ])
+}
+
+/// At most `max_points` points of a time series (x ascending): the minimum and the maximum of each of
+/// `max_points / 2` equal groups of points, in time order within each group (all points when there are few).
+pub fn min_max(pts: &[(f64, f64)], max_points: usize) -> Vec<(f64, f64)> {
+    let groups = (max_points / 2).max(1);
+    if pts.len() <= max_points.max(2) {
+        return pts.to_vec();
+    }
+    let size = pts.len().div_ceil(groups);
+    let mut out = Vec::with_capacity(2 * groups);
+    for g in pts.chunks(size) {
+        let lo = g
+            .iter()
+            .copied()
+            .fold(g[0], |a, b| if b.1 < a.1 { b } else { a });
+        let hi = g
+            .iter()
+            .copied()
+            .fold(g[0], |a, b| if b.1 > a.1 { b } else { a });
+        if lo.0 <= hi.0 {
+            out.extend([lo, hi]);
+        } else {
+            out.extend([hi, lo]);
+        }
+    }
+    out
+}
+
 /// Distribution of the error (Fig. 5 analogue): left, the cumulative share of the path below each bin edge; right,
 /// grouped bars of the share per bin, one bar per stage. All histograms must have the same bin width; shorter ones
 /// are padded with empty bins.

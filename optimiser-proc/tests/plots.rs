@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use optimiser_proc::metrics::Histogram;
 use optimiser_proc::plots::{
-    plot_distribution, plot_error_along_s, plot_speed_profile, plot_spindle_power,
-    plot_spindle_torque, PlotError, PlotFiles,
+    min_max, plot_distribution, plot_error_along_s, plot_speed_profile, plot_spindle_load,
+    plot_spindle_power, plot_spindle_torque, PlotError, PlotFiles,
 };
 
 fn out_dir(name: &str) -> PathBuf {
@@ -202,4 +202,56 @@ fn spindle_torque_and_power_figures() {
     ));
     let empty: [(&str, &[(f64, f64)]); 1] = [("x", &[])];
     assert!(plot_spindle_power(&dir.join("e"), &empty).is_err());
+}
+
+#[test]
+fn spindle_load_of_the_stages_run_csvs_keeps_the_tooth_peaks() {
+    use nalgebra::Vector3;
+    use optimiser_proc::record::{run_csv, StepRecord};
+    let dir = out_dir("spindle-runs");
+    std::fs::create_dir_all(&dir).unwrap();
+    let [torque, power] = spindle_signal();
+    let recs: Vec<StepRecord> = torque
+        .iter()
+        .zip(&power)
+        .map(|(&(t, q), &(_, p))| StepRecord {
+            t,
+            s: t * 0.0375,
+            feed: 0.0375,
+            nominal: Vector3::zeros(),
+            commanded: Vector3::zeros(),
+            actual: Vector3::zeros(),
+            force: Vector3::zeros(),
+            in_cut: q > 0.0,
+            max_chip: 0.0,
+            removed_volume: 0.0,
+            spindle_torque: q,
+            spindle_power: p,
+        })
+        .collect();
+    let csv = dir.join("run_compensated.csv");
+    std::fs::write(&csv, run_csv(&recs)).unwrap();
+    let files = plot_spindle_load(&dir, &[("compensated", csv.as_path())], 400_000, 100).unwrap();
+    assert_eq!(files[0].svg, dir.join("spindle_torque.svg"));
+    assert_eq!(files[1].png, dir.join("spindle_power.png"));
+    check(&files[0], &["compensated", "torque (N·m)"]);
+    check(&files[1], &["compensated", "power (W)"]);
+    // The min-max reduction keeps the extremes of the tooth passages (1000 points → 100 in 50 groups of 20,
+    // peak ≈ 1017 W) and the time order.
+    let reduced = min_max(&power, 100);
+    assert!(reduced.len() <= 100);
+    let peak = power.iter().map(|p| p.1).fold(0.0, f64::max);
+    assert_eq!(reduced.iter().map(|p| p.1).fold(0.0, f64::max), peak);
+    assert!(reduced.windows(2).all(|w| w[0].0 <= w[1].0));
+    // Every group keeps its own extremes: the largest power of each tooth passage is there.
+    for g in power.chunks(20) {
+        let hi = g.iter().map(|p| p.1).fold(0.0, f64::max);
+        assert!(reduced.contains(&g.iter().copied().find(|p| p.1 == hi).unwrap()));
+    }
+    // A missing or malformed run CSV is an error at its file.
+    let missing = dir.join("none.csv");
+    assert!(matches!(
+        plot_spindle_load(&dir, &[("x", missing.as_path())], 10, 10),
+        Err(PlotError::InvalidInput { .. })
+    ));
 }
