@@ -230,6 +230,10 @@ pub(crate) fn check_state(state: &ToolState) -> Result<(), CutterError> {
 }
 
 impl CutterEngine for AnalyticEngine {
+    fn snapshot(&self) -> Option<Box<dyn CutterEngine>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &'static str {
         "analytic"
     }

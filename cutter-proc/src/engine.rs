@@ -69,6 +69,12 @@ pub trait CutterEngine: Send {
     fn reset(&mut self, dt: f64);
     /// Compute the milling wrench for the tool state at t_n (and remove material).
     fn step(&mut self, state: &ToolState) -> Result<CutResult, CutterError>;
+    /// A copy of the engine with its complete state (the stock and its history, the last pose): a checkpoint
+    /// that continues exactly as the original would. `None` for an engine that cannot be copied (the cutter
+    /// process then declares no checkpoints).
+    fn snapshot(&self) -> Option<Box<dyn CutterEngine>> {
+        None
+    }
     /// Counters of situations outside the engine's model since the last reset (default: none tracked).
     fn diagnostics(&self) -> EngineDiagnostics {
         EngineDiagnostics::default()

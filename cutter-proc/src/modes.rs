@@ -48,7 +48,7 @@ pub fn run(peer: &PeerArgs, engine: Option<Engine>, stl: Option<&Path>) -> i32 {
     serve_peer(
         Role::Cutter,
         &cfg,
-        &mut CutterLoop { engine, check },
+        &mut CutterLoop::new(engine, check),
         |lp| match stl.map(|p| {
             lp.engine
                 .export_stl(p, &StlFrame::mm_in(&job.world_from_program()))

@@ -63,6 +63,19 @@ pub struct CutterLoop {
     pub engine: Box<dyn CutterEngine>,
     /// What the check of the job found ([`crate::checks::check_job`]), reported with Ready.
     pub check: JobCheck,
+    /// Saved engines by checkpoint id ([`ipc_types::ControlKind::Save`]).
+    pub checkpoints: std::collections::BTreeMap<u64, Box<dyn CutterEngine>>,
+}
+
+impl CutterLoop {
+    /// The loop around `engine` for a job whose check found `check`.
+    pub fn new(engine: Box<dyn CutterEngine>, check: JobCheck) -> Self {
+        Self {
+            engine,
+            check,
+            checkpoints: Default::default(),
+        }
+    }
 }
 
 impl StepLoop for CutterLoop {
@@ -74,6 +87,7 @@ impl StepLoop for CutterLoop {
         ReadyReport {
             checked_samples: self.check.checked_samples,
             engagement: Some([e.s_in, e.s_out, e.max_depth_m]),
+            checkpoints: self.engine.snapshot().is_some(),
             ..ReadyReport::default()
         }
     }
@@ -87,17 +101,39 @@ impl StepLoop for CutterLoop {
             self.engine.reset(start.dt);
         }
         let before = self.engine.diagnostics();
-        for n in 0..start.steps {
+        // Steps numbered from the run's first (after a checkpoint: where the saved state ended).
+        let k0 = start.header.step;
+        for n in k0..k0 + start.steps {
             let tcp = ep.recv_tcp(n)?;
             let r = self
                 .engine
                 .step(&tool_state(&tcp))
                 .map_err(|source| NodeError::Engine { step: n, source })?;
             let msg = Message::Force(milling_force(ep.header(n, tcp.header.time), &r));
-            ep.send_step(&msg, Role::Robot, n, n + 1 == start.steps)?;
+            ep.send_step(&msg, Role::Robot, n, n + 1 == k0 + start.steps)?;
         }
         warn_diagnostics(self.engine.as_ref(), &before, start.steps);
         Ok(start.steps)
+    }
+
+    fn save(&mut self, id: u64) -> Result<(), String> {
+        let e = self
+            .engine
+            .snapshot()
+            .ok_or_else(|| format!("the {} engine cannot be copied", self.engine.name()))?;
+        self.checkpoints.insert(id, e);
+        Ok(())
+    }
+
+    fn restore(&mut self, id: u64) -> Result<(), String> {
+        let e = self
+            .checkpoints
+            .get(&id)
+            .ok_or_else(|| format!("no checkpoint {id} was saved"))?;
+        self.engine = e
+            .snapshot()
+            .ok_or_else(|| format!("the {} engine cannot be copied", e.name()))?;
+        Ok(())
     }
 }
 

@@ -49,7 +49,7 @@ fn ready_report_carries_the_engagement_of_the_check() {
     let (job, src) = Job::load(&paper_case()).unwrap();
     let check = check_job(&job, &src).unwrap();
     let engine = engine_from_job(&job, Engine::Analytic).unwrap();
-    let lp = CutterLoop { engine, check };
+    let lp = CutterLoop::new(engine, check);
     let r = lp.ready_report();
     let e = check.engagement;
     assert_eq!(r.checked_samples, check.checked_samples);

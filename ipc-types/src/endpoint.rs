@@ -475,6 +475,8 @@ impl<T: Transport> Endpoint<T> {
         let what = match kind {
             StatusKind::Ready => "a handshake answer",
             StatusKind::RunDone => "the end-of-run acknowledgement",
+            StatusKind::Saved => "the acknowledgement of a checkpoint save",
+            StatusKind::Restored => "the acknowledgement of a checkpoint restore",
         };
         let run_id = self.run_id;
         self.wait_for(Channel::Status, peer, what, None, phase, move |e| {
@@ -489,8 +491,7 @@ impl<T: Transport> Endpoint<T> {
                         e.status.remove(i);
                         return Ok(Some(m));
                     }
-                    if m.kind() != Some(StatusKind::Ready) && m.kind() != Some(StatusKind::RunDone)
-                    {
+                    if m.kind().is_none() {
                         return Err(proto(
                             peer,
                             m.header.step,
@@ -553,6 +554,7 @@ impl<T: Transport> Endpoint<T> {
                                 checked_samples: m.checked_samples,
                                 engagement: m.engagement(),
                                 gravity_sag: m.gravity_sag(),
+                                checkpoints: m.checkpoints == 1,
                             };
                         }
                         self.status.remove(i);
@@ -671,9 +673,25 @@ pub trait StepLoop {
         start: &Control,
     ) -> Result<u64, Self::Error>;
 
-    /// The report of the checks this process ran on the job, sent with Ready (default: none).
+    /// The report of the checks this process ran on the job, sent with Ready (default: none). A process that
+    /// implements [`StepLoop::save`] and [`StepLoop::restore`] sets its `checkpoints`.
     fn ready_report(&self) -> ReadyReport {
         ReadyReport::default()
+    }
+
+    /// Keep a copy of the complete state under `id` (between runs; [`ControlKind::Save`]). Default: no
+    /// checkpoints (the optimiser does not ask a process whose Ready report does not declare them).
+    fn save(&mut self, id: u64) -> Result<(), String> {
+        Err(format!(
+            "cannot save checkpoint {id}: this process keeps no checkpoints"
+        ))
+    }
+
+    /// Make the state the copy saved under `id` ([`ControlKind::Restore`]); the next run continues from it.
+    fn restore(&mut self, id: u64) -> Result<(), String> {
+        Err(format!(
+            "cannot restore checkpoint {id}: this process keeps no checkpoints"
+        ))
     }
 }
 
@@ -708,6 +726,28 @@ pub fn serve<T: Transport, L: StepLoop>(ep: &mut Endpoint<T>, l: &mut L) -> Resu
                     engagement: report.engagement.unwrap_or_default(),
                     has_gravity_sag: u32::from(report.gravity_sag.is_some()),
                     gravity_sag: report.gravity_sag.unwrap_or_default(),
+                    checkpoints: u32::from(report.checkpoints),
+                    ..Default::default()
+                };
+                ep.send(&Message::Status(st))?;
+            }
+            Some(k @ (ControlKind::Save | ControlKind::Restore)) => {
+                let (done, kind) = match k {
+                    ControlKind::Save => (l.save(c.steps), StatusKind::Saved),
+                    _ => (l.restore(c.steps), StatusKind::Restored),
+                };
+                if let Err(reason) = done {
+                    return Err(CosimError::Protocol {
+                        peer: Role::Optimiser,
+                        step: c.header.step,
+                        reason,
+                    }
+                    .into());
+                }
+                let st = Status {
+                    header: ep.header(steps_done, 0.0),
+                    kind: kind as u32,
+                    steps_done: c.steps,
                     ..Default::default()
                 };
                 ep.send(&Message::Status(st))?;

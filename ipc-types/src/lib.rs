@@ -30,6 +30,17 @@
 //!   any process that fails or is interrupted publishes Abort(exit code, reason) to all.
 //! ```
 //!
+//! # Checkpoints
+//! Between runs the optimiser may send `Control::Save(id)`: each peer keeps a copy of its complete state (robot:
+//! the model with its integrator state, Newton tangent and gravity calibration, the last TCP sample, tool offset
+//! and milling force; cutter: the stock with its history and the last pose) and answers `Status::Saved`.
+//! `Control::Restore(id)` makes that copy the state again (`Status::Restored`; the copy stays), and a RunStart
+//! with `reset` = 0 whose `header.step` is the next step continues from it — exactly as the unbroken run would
+//! (`tests/tests/checkpoint.rs`, both transports). The same continuation without a restore resumes where the
+//! last run ended, so a run may be cut into parts. A peer declares whether it supports this in its Ready report
+//! ([`Status::checkpoints`], [`StepLoop::save`] / [`StepLoop::restore`], default: it does not); the optimiser
+//! sends neither to a set where one peer does not, and runs every co-simulation from the initial state.
+//!
 //! Messages are matched by step index and run id; a step mismatch, a non-finite value or a wrong schema
 //! version is a [`CosimError::Protocol`] naming the step and the peer. A peer that misses the deadline or whose
 //! node is dead is a [`CosimError::PeerTimeout`] / [`CosimError::PeerDied`] naming it.

@@ -13,7 +13,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the message schema; peers refuse messages of another version.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// Common header of every message.
 #[repr(C)]
@@ -160,25 +160,36 @@ pub struct MillingForce {
 pub enum ControlKind {
     /// Handshake request; peers answer with [`StatusKind::Ready`].
     Hello = 1,
-    /// Start a run of `steps` steps of `dt` seconds.
+    /// Start a run of `steps` steps of `dt` seconds, numbered from `header.step` (0 from the initial state; a
+    /// run that continues the state, `reset` = 0, numbers its steps after the last one processed).
     RunStart = 2,
     /// The run is complete; peers answer with [`StatusKind::RunDone`].
     RunEnd = 3,
     /// Exit cleanly with code 0.
     Shutdown = 4,
+    /// Between runs: keep a copy of the complete state under the id `steps` (robot: the model's integrator
+    /// state with its Newton tangent and gravity calibration, the last TCP sample, tool offset and milling
+    /// force; cutter: the stock with its history and the last pose), replacing an earlier copy of that id.
+    /// Peers that declared [`Status::checkpoints`] answer with [`StatusKind::Saved`].
+    Save = 5,
+    /// Between runs: make the state the copy saved under the id `steps` (the copy stays); the next run
+    /// continues from it (`reset` = 0, steps numbered after the saved step). Answered with
+    /// [`StatusKind::Restored`]; an unknown id is a protocol error.
+    Restore = 6,
 }
 
 /// Control message (optimiser → robot and cutter).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vm::Control.v1")]
+#[type_name("vm::Control.v2")]
 pub struct Control {
     pub header: Header,
     /// [`ControlKind`] as u32.
     pub kind: u32,
-    /// 1: restore the initial state (stock, robot) before the run; 0: continue from the current state.
+    /// 1: restore the initial state (stock, robot) before the run; 0: continue from the current state (the
+    /// end of the last run, or a restored checkpoint).
     pub reset: u32,
-    /// Number of steps of the run (RunStart).
+    /// Number of steps of the run (RunStart); the checkpoint id (Save, Restore).
     pub steps: u64,
     /// Time step (s) (RunStart).
     pub dt: f64,
@@ -192,6 +203,8 @@ impl Control {
             2 => Some(ControlKind::RunStart),
             3 => Some(ControlKind::RunEnd),
             4 => Some(ControlKind::Shutdown),
+            5 => Some(ControlKind::Save),
+            6 => Some(ControlKind::Restore),
             _ => None,
         }
     }
@@ -205,6 +218,10 @@ pub enum StatusKind {
     Ready = 1,
     /// Answer to RunEnd: all steps of the run were processed.
     RunDone = 2,
+    /// Answer to Save: the state is saved (`steps_done` = the checkpoint id).
+    Saved = 3,
+    /// Answer to Restore: the saved state is restored (`steps_done` = the checkpoint id).
+    Restored = 4,
 }
 
 /// Per-process status / acknowledgement (robot and cutter → optimiser).
@@ -215,7 +232,7 @@ pub enum StatusKind {
 /// error (`file:line: key = value is invalid: allowed …`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vm::Status.v3")]
+#[type_name("vm::Status.v4")]
 pub struct Status {
     pub header: Header,
     /// [`StatusKind`] as u32.
@@ -231,7 +248,9 @@ pub struct Status {
     pub engagement: [f64; 3],
     /// Ready: 1 when [`Self::gravity_sag`] holds the sender's static sag along the path (a flexible robot).
     pub has_gravity_sag: u32,
-    pub _reserved: u32,
+    /// Ready: 1 when the sender saves and restores its state ([`ControlKind::Save`], [`ControlKind::Restore`]);
+    /// 0: it does not, and the optimiser runs every co-simulation from the initial state.
+    pub checkpoints: u32,
     /// Ready from a robot: its static TCP sag under gravity along the job's nominal path — the TCP at rest with
     /// the joints at the undeformed-chain IK of each path pose, minus that pose — as [smallest ‖δ‖, largest
     /// ‖δ‖, largest ‖δ − δ_first‖] (m): what the controller's gravity compensation has to take out (the last
@@ -245,6 +264,8 @@ impl Status {
         match self.kind {
             1 => Some(StatusKind::Ready),
             2 => Some(StatusKind::RunDone),
+            3 => Some(StatusKind::Saved),
+            4 => Some(StatusKind::Restored),
             _ => None,
         }
     }
@@ -270,6 +291,8 @@ pub struct ReadyReport {
     /// Static gravity sag along the path [min ‖δ‖, max ‖δ‖, max ‖δ − δ_first‖] (m), from a flexible robot
     /// ([`Status::gravity_sag`]).
     pub gravity_sag: Option<[f64; 3]>,
+    /// Whether the sender saves and restores checkpoints ([`Status::checkpoints`]).
+    pub checkpoints: bool,
 }
 
 /// Length of the text carried by an [`Abort`].

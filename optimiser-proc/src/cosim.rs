@@ -90,6 +90,63 @@ impl<T: Transport> Cosim<T> {
         &mut self,
         steps: u64,
         dt: f64,
+        setpoints: impl Iterator<Item = Setpoint>,
+        on_step: impl FnMut(u64, &TcpState, &MillingForce),
+    ) -> Result<u64, CosimError> {
+        self.run_from(0, true, steps, dt, setpoints, on_step)
+    }
+
+    /// Whether both peers save and restore checkpoints (their Ready reports).
+    pub fn checkpoints(&self) -> bool {
+        self.reports.iter().all(|r| r.checkpoints)
+    }
+
+    /// Make both peers keep a copy of their complete state under `id` (between runs).
+    pub fn save(&mut self, id: u64) -> Result<(), CosimError> {
+        self.checkpoint(ControlKind::Save, StatusKind::Saved, id)
+    }
+
+    /// Make both peers restore the state saved under `id`; the next run continues from it
+    /// ([`Cosim::run_from`] with `reset` false and `first_step` the step after the saved state's last one).
+    pub fn restore(&mut self, id: u64) -> Result<(), CosimError> {
+        self.checkpoint(ControlKind::Restore, StatusKind::Restored, id)
+    }
+
+    fn checkpoint(
+        &mut self,
+        kind: ControlKind,
+        answer: StatusKind,
+        id: u64,
+    ) -> Result<(), CosimError> {
+        let c = Control {
+            header: self.ep.header(0, 0.0),
+            kind: kind as u32,
+            steps: id,
+            ..Default::default()
+        };
+        self.ep.send(&Message::Control(c))?;
+        for peer in [Role::Robot, Role::Cutter] {
+            let st = self.ep.recv_status(peer, answer, Phase::Run)?;
+            if st.steps_done != id {
+                return Err(CosimError::Protocol {
+                    peer,
+                    step: 0,
+                    reason: format!("answered checkpoint {} for checkpoint {id}", st.steps_done),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// A run of `steps` steps numbered from `first_step` (times as the setpoints carry them): from the initial
+    /// state (`reset`), or continuing the peers' current state — where the last run ended, or a restored
+    /// checkpoint — whose next step must be `first_step`. Returns the run id.
+    pub fn run_from(
+        &mut self,
+        first_step: u64,
+        reset: bool,
+        steps: u64,
+        dt: f64,
         mut setpoints: impl Iterator<Item = Setpoint>,
         mut on_step: impl FnMut(u64, &TcpState, &MillingForce),
     ) -> Result<u64, CosimError> {
@@ -98,9 +155,9 @@ impl<T: Transport> Cosim<T> {
         let ep = &mut self.ep;
         ep.begin_run(run_id);
         let start = Control {
-            header: ep.header(0, 0.0),
+            header: ep.header(first_step, 0.0),
             kind: ControlKind::RunStart as u32,
-            reset: 1,
+            reset: u32::from(reset),
             steps,
             dt,
         };
@@ -115,21 +172,22 @@ impl<T: Transport> Cosim<T> {
                         reason: format!("the setpoints ran out at step {sent} of {steps}"),
                     });
                 };
-                sp.header = ep.header(sent, sp.header.time);
+                sp.header = ep.header(first_step + sent, sp.header.time);
                 ep.send(&Message::Setpoint(sp))?;
                 sent += 1;
             }
             Ok(())
         };
         send_upto(ep, self.window)?;
-        for n in 0..steps {
+        for i in 0..steps {
+            let n = first_step + i;
             let tcp = ep.recv_tcp(n)?;
-            send_upto(ep, n + 1 + self.window)?;
+            send_upto(ep, i + 1 + self.window)?;
             let f = ep.recv_force(n)?;
             on_step(n, &tcp, &f);
         }
         let end = Control {
-            header: ep.header(steps, 0.0),
+            header: ep.header(first_step + steps, 0.0),
             kind: ControlKind::RunEnd as u32,
             ..Default::default()
         };

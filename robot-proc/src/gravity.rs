@@ -130,6 +130,12 @@ impl GravityCompensated {
 }
 
 impl RobotSimulator for GravityCompensated {
+    fn snapshot(&self) -> Option<Box<dyn RobotSimulator>> {
+        let inner = self.inner.snapshot()?;
+        // Every other field is a value (Copy): the copy continues the calibration where this one is.
+        Some(Box::new(GravityCompensated { inner, ..*self }))
+    }
+
     fn name(&self) -> &'static str {
         self.inner.name()
     }

@@ -76,6 +76,22 @@ pub struct RobotLoop {
     /// Length offsets of the job's tools ([`crate::tool_length`]): the model's TCP is moved to the active
     /// tool's tip.
     pub tool_lengths: ToolLengths,
+    /// Where the last run left the robot (what a run with `reset` = 0 continues from).
+    resume: Option<Resume>,
+    /// Saved states by checkpoint id ([`ipc_types::ControlKind::Save`]).
+    checkpoints: std::collections::BTreeMap<u64, (Box<dyn RobotSimulator>, Option<Resume>)>,
+}
+
+/// What continuing a run needs besides the model's own state: the last TCP sample and tool offset, the last
+/// milling force (applied over the first step of the continued run, as in an unbroken run) and the step it
+/// ended at.
+#[derive(Debug, Clone, Copy)]
+struct Resume {
+    sample: TcpSample,
+    dz: f64,
+    force: MillingForce,
+    dt: f64,
+    next_step: u64,
 }
 
 impl RobotLoop {
@@ -92,7 +108,34 @@ impl RobotLoop {
             checked_samples,
             gravity_sag: None,
             tool_lengths: ToolLengths::default(),
+            resume: None,
+            checkpoints: Default::default(),
         }
+    }
+
+    /// One step t_n → t_{n+1}: integrate toward setpoint `sp` under the force `f` of t_n, from `sample` with
+    /// the tool offset `dz`; a tool of another length restarts the model at rest at the new command. Returns
+    /// the new sample and offset.
+    fn advance(
+        &mut self,
+        sp: &Setpoint,
+        f: &MillingForce,
+        sample: &TcpSample,
+        dz: f64,
+        dt: f64,
+        step: u64,
+    ) -> Result<(TcpSample, f64), NodeError> {
+        let w = wrench_at_tcp(&wrench(f), sample, dz);
+        let next_dz = self.tool_lengths.offset(&sp.machine);
+        let cmd = command_at_tcp(&command(sp), next_dz);
+        let stepped = if next_dz == dz {
+            self.model.step(&cmd, &w)
+        } else {
+            self.model.start(&cmd, dt)
+        };
+        let s = stepped.map_err(|source| NodeError::Model { step, source })?;
+        self.newton_iterations += self.model.stats().newton_iterations as u64;
+        Ok((s, next_dz))
     }
 }
 
@@ -104,50 +147,66 @@ impl StepLoop for RobotLoop {
         ep: &mut Endpoint<T>,
         start: &Control,
     ) -> Result<u64, NodeError> {
-        let (steps, dt) = (start.steps, start.dt);
+        let (steps, dt, k0) = (start.steps, start.dt, start.header.step);
         self.newton_iterations = 0;
         if steps == 0 {
             return Ok(0);
         }
-        let sp = ep.recv_setpoint(0)?;
-        let mut dz = self.tool_lengths.offset(&sp.machine);
-        let mut sample = self
-            .model
-            .start(&command_at_tcp(&command(&sp), dz), dt)
-            .map_err(|source| NodeError::Model { step: 0, source })?;
+        let sp = ep.recv_setpoint(k0)?;
+        let (mut sample, mut dz) = match (start.reset, self.resume.take()) {
+            (0, Some(r)) if r.next_step == k0 && r.dt == dt => {
+                self.advance(&sp, &r.force, &r.sample, r.dz, dt, k0)?
+            }
+            (0, r) => {
+                return Err(NodeError::Cosim(CosimError::Protocol {
+                    peer: Role::Optimiser,
+                    step: k0,
+                    reason: match r {
+                        Some(r) => format!(
+                            "a run continuing at step {k0} with dt = {dt} s, but the robot's state is that of \
+                             step {} with dt = {} s",
+                            r.next_step, r.dt
+                        ),
+                        None => format!("a run continuing at step {k0}, but the robot has no state to continue"),
+                    },
+                }))
+            }
+            _ => {
+                let dz = self.tool_lengths.offset(&sp.machine);
+                let s = self
+                    .model
+                    .start(&command_at_tcp(&command(&sp), dz), dt)
+                    .map_err(|source| NodeError::Model { step: k0, source })?;
+                (s, dz)
+            }
+        };
+        let last = k0 + steps - 1;
         let msg = Message::Tcp(tcp_state(
-            ep.header(0, sp.header.time),
+            ep.header(k0, sp.header.time),
             &state_at_tip(&sample, dz),
             sp.machine,
         ));
-        ep.send_step(&msg, Role::Cutter, 0, steps == 1)?;
-        for n in 0..steps - 1 {
+        ep.send_step(&msg, Role::Cutter, k0, steps == 1)?;
+        for n in k0..last {
             let f = ep.recv_force(n)?;
             let sp = ep.recv_setpoint(n + 1)?;
-            let w = wrench_at_tcp(&wrench(&f), &sample, dz);
-            let next_dz = self.tool_lengths.offset(&sp.machine);
-            let cmd = command_at_tcp(&command(&sp), next_dz);
-            // A tool change to a tool of another length: the model restarts at rest at the new command.
-            let stepped = if next_dz == dz {
-                self.model.step(&cmd, &w)
-            } else {
-                self.model.start(&cmd, dt)
-            };
-            dz = next_dz;
-            sample = stepped.map_err(|source| NodeError::Model {
-                step: n + 1,
-                source,
-            })?;
-            self.newton_iterations += self.model.stats().newton_iterations as u64;
+            (sample, dz) = self.advance(&sp, &f, &sample, dz, dt, n + 1)?;
             let msg = Message::Tcp(tcp_state(
                 ep.header(n + 1, sp.header.time),
                 &state_at_tip(&sample, dz),
                 sp.machine,
             ));
-            ep.send_step(&msg, Role::Cutter, n + 1, n + 2 == steps)?;
+            ep.send_step(&msg, Role::Cutter, n + 1, n + 1 == last)?;
         }
-        // The last force closes the lock-step of this run.
-        ep.recv_force(steps - 1)?;
+        // The last force closes the lock-step of this run; a continued run applies it over its first step.
+        let force = ep.recv_force(last)?;
+        self.resume = Some(Resume {
+            sample,
+            dz,
+            force,
+            dt,
+            next_step: last + 1,
+        });
         tracing::debug!(
             steps,
             newton_iterations = self.newton_iterations,
@@ -156,10 +215,32 @@ impl StepLoop for RobotLoop {
         Ok(steps)
     }
 
+    fn save(&mut self, id: u64) -> Result<(), String> {
+        let model = self
+            .model
+            .snapshot()
+            .ok_or_else(|| format!("the {} model cannot be copied", self.model.name()))?;
+        self.checkpoints.insert(id, (model, self.resume));
+        Ok(())
+    }
+
+    fn restore(&mut self, id: u64) -> Result<(), String> {
+        let (model, resume) = self
+            .checkpoints
+            .get(&id)
+            .ok_or_else(|| format!("no checkpoint {id} was saved"))?;
+        self.model = model
+            .snapshot()
+            .ok_or_else(|| format!("the {} model cannot be copied", model.name()))?;
+        self.resume = *resume;
+        Ok(())
+    }
+
     fn ready_report(&self) -> ReadyReport {
         ReadyReport {
             checked_samples: self.checked_samples,
             gravity_sag: self.gravity_sag,
+            checkpoints: self.model.snapshot().is_some(),
             ..ReadyReport::default()
         }
     }

@@ -104,6 +104,10 @@ fn finite_command(cmd: &TcpCommand) -> bool {
 }
 
 impl RobotSimulator for RigidRobot {
+    fn snapshot(&self) -> Option<Box<dyn RobotSimulator>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &'static str {
         "rigid"
     }

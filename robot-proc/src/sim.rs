@@ -74,4 +74,10 @@ pub trait RobotSimulator: Send {
         let _ = pose;
         None
     }
+    /// A copy of the model with its complete state (integrator state, Newton tangent, calibrations): a
+    /// checkpoint that continues exactly as the original would. `None` for a model that cannot be copied (the
+    /// robot process then declares no checkpoints).
+    fn snapshot(&self) -> Option<Box<dyn RobotSimulator>> {
+        None
+    }
 }

@@ -212,7 +212,7 @@ impl InprocSet {
             let mut ep = Endpoint::new(c, wait);
             serve(
                 &mut ep,
-                &mut cutter_proc::node::CutterLoop { engine, check },
+                &mut cutter_proc::node::CutterLoop::new(engine, check),
             )
             .map_err(|e| anyhow!("cutter: {e}"))
         });

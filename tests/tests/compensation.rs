@@ -154,7 +154,7 @@ fn outputs_of_earlier_stages_survive_a_later_failure() {
     let ct = std::thread::spawn(move || {
         serve(
             &mut Endpoint::new(c, wait),
-            &mut cutter_proc::node::CutterLoop { engine, check },
+            &mut cutter_proc::node::CutterLoop::new(engine, check),
         )
     });
     let mut cosim = optimiser_proc::Cosim::connect(Endpoint::new(o, wait)).unwrap();

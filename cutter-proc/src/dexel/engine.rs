@@ -327,6 +327,10 @@ impl DexelEngine {
 }
 
 impl CutterEngine for DexelEngine {
+    fn snapshot(&self) -> Option<Box<dyn CutterEngine>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &'static str {
         "dexel"
     }

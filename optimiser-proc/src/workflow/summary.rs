@@ -181,10 +181,14 @@ impl Summary {
         #[derive(Serialize)]
         struct Timings {
             wall_s: f64,
+            /// The optimiser's peak resident memory so far (MB, Linux `VmHWM`; absent elsewhere).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            peak_rss_mb: Option<f64>,
             runs: Vec<RunTiming>,
         }
         let t = Timings {
             wall_s: self.wall_s,
+            peak_rss_mb: peak_rss_mb(),
             runs: self
                 .runs
                 .iter()
@@ -337,6 +341,14 @@ fn section_rows(name: &str, sections: &[SectionMetrics]) -> String {
     t
 }
 
+/// This process's peak resident set size (MB): `VmHWM` of `/proc/self/status` (Linux).
+pub fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -413,3 +425,4 @@ mod tests {
         }
     }
 }
+

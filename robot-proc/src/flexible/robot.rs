@@ -358,6 +358,10 @@ impl FlexibleRobot {
 }
 
 impl RobotSimulator for FlexibleRobot {
+    fn snapshot(&self) -> Option<Box<dyn RobotSimulator>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &'static str {
         "flexible"
     }
