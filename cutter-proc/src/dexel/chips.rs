@@ -101,6 +101,21 @@ fn material_in_heights(
 }
 
 impl DexelEngine {
+    /// What [`DexelEngine::measure_chips`] leaves where no element meets material (the tool away from the
+    /// stock): the elements' angles, no chip, no part in material, the lever at the slice's height.
+    pub(super) fn no_chips(&mut self, spindle_angle: f64) {
+        let m = &self.model;
+        let ns = m.n_slices();
+        for j in 0..m.n_flutes() {
+            for k in 0..ns {
+                let idx = j * ns + k;
+                self.angles[idx] = m.element_angle(j, k, spindle_angle);
+                (self.chips[idx], self.fractions[idx], self.levers[idx]) =
+                    (0.0, 0.0, m.slice_height(k));
+            }
+        }
+    }
+
     /// Chip thickness of all elements at the current pose (before removal); returns the band width used.
     pub(super) fn measure_chips(
         &mut self,

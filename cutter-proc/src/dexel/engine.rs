@@ -308,6 +308,16 @@ impl DexelEngine {
     /// Whether the box bounding the tool body at both poses (hence the straight motion between them) meets the
     /// stock.
     fn path_may_touch_stock(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+        self.path_may_touch_stock_within(a, b, 0.0)
+    }
+
+    /// [`DexelEngine::path_may_touch_stock`] with the box grown by `margin` (m) on every side.
+    fn path_may_touch_stock_within(
+        &self,
+        a: &Isometry3<f64>,
+        b: &Isometry3<f64>,
+        margin: f64,
+    ) -> bool {
         let r = self.model.radius();
         let len = self.model.tool().flute_length;
         let stock = self.dexel.stock();
@@ -318,8 +328,8 @@ impl DexelEngine {
         for pose in [a, b] {
             let f = Frame::new(pose);
             for p in [f.tip, f.tip - len * f.axis] {
-                lo = lo.inf(&p.add_scalar(-r));
-                hi = hi.sup(&p.add_scalar(r));
+                lo = lo.inf(&p.add_scalar(-r - margin));
+                hi = hi.sup(&p.add_scalar(r + margin));
             }
         }
         (0..3).all(|i| hi[i] >= stock.min[i] && lo[i] <= stock.max[i])
@@ -425,7 +435,22 @@ impl CutterEngine for DexelEngine {
             .max(1.5 * vmax * max_pitch / omega + spacing))
         .min(self.model.radius());
         // chip thickness from the dexels, forces through the shared mechanistic model
-        self.measure_chips(&cur, g_axis, spindle, band);
+        // Away from the stock no element meets material and the sweep removes nothing: both are skipped (the
+        // same results). The margin covers what the sweep reaches beyond the two poses' tool boxes: the
+        // per-angle shift of an endpoint (≤ 2.75 × the travel: |τ| ≤ 0.55, |n·e| ≥ 0.2), the interpolated
+        // axis' bow between two tool axes (≤ L·(1 − a₀·a₁)), and 1 mm to spare.
+        let travel = (state.pose.translation.vector - pose_prev.translation.vector).norm();
+        let bow = 1.0 - Frame::new(&pose_prev).axis.dot(&cur.axis);
+        let near = self.path_may_touch_stock_within(
+            &pose_prev,
+            &state.pose,
+            1e-3 + 3.0 * travel + self.model.tool().flute_length * bow,
+        );
+        if near {
+            self.measure_chips(&cur, g_axis, spindle, band);
+        } else {
+            self.no_chips(spindle);
+        }
         let m = &self.model;
         let ns = m.n_slices();
         let mut sum = WrenchSum::default();
@@ -449,11 +474,12 @@ impl CutterEngine for DexelEngine {
         }
         let (force, moment) = sum.to_world(&state.pose);
         // removal from the previous to the current pose
-        let travel = (state.pose.translation.vector - pose_prev.translation.vector).norm();
         let n_angle = ((spindle - spindle_prev) / self.params.max_substep_angle).ceil();
         let n_trans = (travel / (0.25 * band)).ceil();
         let mut n_sub = n_angle.max(n_trans).max(1.0);
-        if n_sub > MAX_SUBSTEPS as f64 && !self.path_may_touch_stock(&pose_prev, &state.pose) {
+        if !near
+            || (n_sub > MAX_SUBSTEPS as f64 && !self.path_may_touch_stock(&pose_prev, &state.pose))
+        {
             // a jump through the air (e.g. the approach): nothing to remove
             n_sub = 0.0;
         }
