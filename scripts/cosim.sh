@@ -147,7 +147,7 @@ trap on_signal INT TERM
 
 # The launcher's own outputs of a previous run (the part, the robot program) never outlive it.
 if [ "$check" = 0 ]; then
-    rm -f "$out/part.stl" "$out/final_forces.csv" "$out/robot/joints.csv" "$out/robot/corrected.val3"
+    rm -f "$out/part.stl" "$out/final_forces.csv" "$out/robot/joints.csv" "$out/robot/corrected.val3" "$out/robot/corrected.mod"
     rmdir "$out/robot" 2> /dev/null
 fi
 # Adds the files (paths relative to the results folder) that exist to the run's manifest.json, written by the
