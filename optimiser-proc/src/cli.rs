@@ -84,6 +84,11 @@ pub struct RunArgs {
     /// Run CSVs of long runs: keep every step where the tool cuts and every N-th step elsewhere (N ≥ 1).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub record_every: u64,
+    /// Run every co-simulation from the initial state, even where the peers keep checkpoints (by default the
+    /// feedrate stage's evaluations re-simulate from a checkpoint before their first change: the same results,
+    /// fewer steps).
+    #[arg(long)]
+    pub full_runs: bool,
 }
 
 /// Subcommands.
@@ -190,6 +195,7 @@ impl RunArgs {
             settings.workflow.compensation.method = m;
         }
         settings.workflow.record_every = usize::try_from(self.record_every).unwrap_or(usize::MAX);
+        settings.workflow.checkpoints = !self.full_runs;
         settings
     }
 }

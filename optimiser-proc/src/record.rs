@@ -270,6 +270,24 @@ impl RunSink {
         })
     }
 
+    /// Take steps 0..c from a reference run of `ref_steps` steps with the same setpoints up to c (the start of
+    /// a run resumed from a checkpoint at step c): its error samples, and the rows of its run CSV and TCP CSV
+    /// for those steps.
+    pub fn prefill(
+        &mut self,
+        samples: &[ErrorSample],
+        files: &RunFiles,
+        c: usize,
+        ref_steps: usize,
+    ) -> Result<(), (PathBuf, std::io::Error)> {
+        self.samples.extend_from_slice(&samples[..c]);
+        let rows = (0..c)
+            .filter(|&i| kept(samples[i].in_cut, i, ref_steps, self.every))
+            .count();
+        copy_rows(&files.run_csv, rows, &mut self.run)?;
+        copy_rows(&files.tcp_csv, c, &mut self.tcp)
+    }
+
     /// Record step `n`.
     pub fn step(
         &mut self,
@@ -320,6 +338,28 @@ impl RunSink {
         let RunSink { files, .. } = self;
         Ok((samples, files))
     }
+}
+
+/// Copy the first `rows` rows after the header of the CSV `from` to `to`.
+fn copy_rows(
+    from: &Path,
+    rows: usize,
+    to: &mut impl std::io::Write,
+) -> Result<(), (PathBuf, std::io::Error)> {
+    let err = |e| (from.to_path_buf(), e);
+    let f = std::fs::File::open(from).map_err(err)?;
+    let mut lines = std::io::BufReader::new(f).lines().skip(1);
+    for _ in 0..rows {
+        let l = lines.next().ok_or_else(|| {
+            err(std::io::Error::new(
+                std::io::ErrorKind::UnexpectedEof,
+                format!("fewer than {rows} rows"),
+            ))
+        })?;
+        let l = l.map_err(err)?;
+        writeln!(to, "{l}").map_err(err)?;
+    }
+    Ok(())
 }
 
 /// Read a run CSV back ([`RUN_COLUMNS`]): every `k`-th row with k = ⌈rows / max_rows⌉ (all of them when

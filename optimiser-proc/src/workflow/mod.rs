@@ -54,6 +54,7 @@ mod export;
 mod initial;
 pub mod manifest;
 pub mod optimised;
+pub mod resim;
 pub mod summary;
 mod window_study;
 
@@ -105,6 +106,8 @@ pub struct WorkflowParams {
     /// The run CSVs keep every step where the tool cuts and every `record_every`-th step elsewhere (1: every
     /// step, the default).
     pub record_every: usize,
+    /// Re-simulate from checkpoints where the peers keep them ([`resim`]; default true, `--full-runs` false).
+    pub checkpoints: bool,
 }
 
 impl WorkflowParams {
@@ -135,6 +138,7 @@ impl WorkflowParams {
             compensate: true,
             optimise: true,
             record_every: 1,
+            checkpoints: true,
         }
     }
 }
@@ -212,6 +216,8 @@ pub struct Workflow<'a, T: Transport> {
     pub on_run: Box<dyn FnMut(&RunLog) + 'a>,
     /// Number of the next co-simulation (names its scratch files).
     next_run: u64,
+    /// The run later runs start from when their setpoints begin as its do ([`resim`]).
+    pub reference: Option<resim::Reference>,
 }
 
 /// Points of one curve of a figure at most (a long run's curve keeps the largest value of each run of k
@@ -297,7 +303,19 @@ impl<'a, T: Transport> Workflow<'a, T> {
             written: BTreeSet::new(),
             on_run: Box::new(|_| {}),
             next_run: 1,
+            reference: None,
         }
+    }
+
+    /// Co-simulate `traj` once as a run of `stage` (from the reference's checkpoint when it applies,
+    /// [`resim`]) and compute its metrics.
+    pub fn run_trajectory(
+        &mut self,
+        traj: &Trajectory,
+        stage: Stage,
+        iteration: usize,
+    ) -> Result<Simulated, StageError> {
+        self.simulate(traj, stage, iteration)
     }
 
     /// Simulate a trajectory once and compute its metrics.
@@ -327,12 +345,30 @@ impl<'a, T: Transport> Workflow<'a, T> {
             self.job.spindle_speed(),
         )
         .map_err(io)?;
+        // From the reference's last checkpoint before the first setpoint that differs from its, with its records
+        // up to there ([`resim`]); else from the initial state.
+        let resume = self.resume_point(traj)?;
+        let first = match &resume {
+            Some((c, id, r)) => {
+                sink.prefill(&r.sim.samples, &r.sim.files, *c, r.sim.samples.len())
+                    .map_err(resim::copy_err)?;
+                self.cosim.restore(*id)?;
+                *c
+            }
+            None => 0,
+        };
+        let mut setpoints = setpoints;
+        if first > 0 {
+            setpoints.nth(first - 1);
+        }
         // Each setpoint with its nominal position, from when it is sent until its step completes (the window
         // ahead of the robot).
         let ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
         let t0 = Instant::now();
-        self.cosim.run_streamed(
-            steps as u64,
+        self.cosim.run_from(
+            first as u64,
+            first == 0,
+            (steps - first) as u64,
             dt,
             setpoints.map(|(sp, nom)| {
                 ahead.borrow_mut().push_back((sp, nom));

@@ -61,6 +61,10 @@ impl Default for FeedrateParams {
     }
 }
 
+/// How far before a troubled area (and its re-compensation margin) the evaluations' checkpoint is taken (m of
+/// s): before the blend of an overlay held outside a short area and the path change of the nodes moved there.
+const CHECKPOINT_LEAD: f64 = 5e-3;
+
 impl<T: Transport> Workflow<'_, T> {
     /// Stage 3: local LSPB levels on the troubled areas of the compensated run, chosen by bounded Nelder–Mead on
     /// the accumulated error after re-compensating the sections at each evaluation (paper Fig. 2). The report
@@ -152,6 +156,17 @@ impl<T: Transport> Workflow<'_, T> {
             .iter()
             .map(|(a, b)| (a - fp.recompensation_margin, b + fp.recompensation_margin))
             .collect();
+        // Checkpoints of the compensated run a little before each troubled area and its margin: no evaluation
+        // changes a setpoint earlier, so each re-simulates from there ([`super::resim`]).
+        let at: Vec<usize> = widened
+            .iter()
+            .map(|(a, _)| {
+                compensated
+                    .samples
+                    .partition_point(|r| r.s < a - CHECKPOINT_LEAD)
+            })
+            .collect();
+        self.set_reference(compensated, &at)?;
         let lo = vec![fp.bounds[0] * v; n];
         let hi = vec![fp.bounds[1] * v; n];
         let x0 = vec![v; n];
@@ -212,6 +227,7 @@ impl<T: Transport> Workflow<'_, T> {
             &hi,
             &fp.nelder_mead,
         );
+        self.reference = None;
         let res = match result {
             Ok(r) => r,
             Err(OptimiseError::Objective { error, .. }) => return Err(error),
