@@ -124,11 +124,7 @@ impl<T: Transport> Workflow<'_, T> {
         let value = serde_json::to_value(&self.summary)
             .map_err(|e| io_err(&self.out.join("report.html"), e))?;
         let mut figures = Vec::new();
-        for (stem, title) in [
-            ("error_along_s", "Error along s (every stage)"),
-            ("error_distribution", "Error distribution"),
-            ("speed_profile", "Speed profile"),
-        ] {
+        for (stem, title) in crate::outputs::report::PLOTTED {
             let p = self.out.join(format!("{stem}.svg"));
             let svg = std::fs::read_to_string(&p).map_err(|e| io_err(&p, e))?;
             figures.push(Figure {

@@ -568,6 +568,14 @@ impl<'a, T: Transport> Workflow<'a, T> {
             feeds.iter().map(|(n, p)| (*n, p.as_slice())).collect();
         let stem = self.out.join("speed_profile");
         files.push(crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?);
+        let runs: Vec<(&str, &Path)> = sims
+            .iter()
+            .map(|(n, s)| (n.name(), s.files.run_csv.as_path()))
+            .collect();
+        let spindle =
+            crate::plots::plot_spindle_load(&self.out, &runs, MAX_READ_ROWS, MAX_PLOT_POINTS)
+                .map_err(|e| io_err(&self.out, e))?;
+        files.extend(spindle);
         Ok(files)
     }
 }
