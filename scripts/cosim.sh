@@ -148,6 +148,7 @@ trap on_signal INT TERM
 # The launcher's own outputs of a previous run (the part, the robot program) never outlive it.
 if [ "$check" = 0 ]; then
     rm -f "$out/part.stl" "$out/final_forces.csv" "$out/robot/joints.csv" "$out/robot/corrected.val3" "$out/robot/corrected.mod"
+    for st in initial compensated optimised; do rm -f "$out/part_$st.stl" "$out/forces_$st.csv"; done
     rmdir "$out/robot" 2> /dev/null
 fi
 # Adds the files (paths relative to the results folder) that exist to the run's manifest.json, written by the
@@ -241,10 +242,20 @@ if [ "$check" = 0 ] && [ "$status" -eq 0 ] && [ -f "$out/final_tcp.csv" ]; then
         --out "$out/final_forces.csv" --stl "$out/part.stl" 2> >(sed -u "s/^/part     | /" >&2) || {
         echo "cosim.sh: the machined part (part.stl) could not be written" >&2; status=1; }
 fi
+# The part of each stage, when the optimiser kept the stages' TCP states (`-- --stage-parts`: tcp_<stage>.csv).
+stage_parts=()
+for st in initial compensated optimised; do
+    if [ "$check" = 0 ] && [ "$status" -eq 0 ] && [ -f "$out/tcp_$st.csv" ]; then
+        "$bin/cutter-proc" standalone --engine dexel --job "$job" --poses "$out/tcp_$st.csv" \
+            --out "$out/forces_$st.csv" --stl "$out/part_$st.stl" 2> >(sed -u "s/^/part     | /" >&2) || {
+            echo "cosim.sh: the part of stage $st (part_$st.stl) could not be written" >&2; status=1; }
+        stage_parts+=("part_$st.stl" "forces_$st.csv")
+    fi
+done
 # The robot programs of the corrected trajectory (robot/joints.csv, robot/corrected.val3, robot/corrected.mod; README "A robot program").
 [ "$check" = 0 ] && [ "$status" -eq 0 ] && [ -f "$out/corrected_setpoints.csv" ] && { "$bin/robot-proc" export --job "$job" \
     --setpoints "$out/corrected_setpoints.csv" --out "$out/robot" || echo "cosim.sh: warning: no robot program (robot/)" >&2; }
-[ "$check" = 0 ] && add_to_manifest part.stl final_forces.csv robot/joints.csv robot/corrected.val3 robot/corrected.mod
+[ "$check" = 0 ] && add_to_manifest part.stl final_forces.csv robot/joints.csv robot/corrected.val3 robot/corrected.mod "${stage_parts[@]}"
 # The filters end when their process's stderr closes: let them flush before returning.
 for f in "${filters[@]}"; do wait "$f" 2> /dev/null; done
 exit "$status"

@@ -89,6 +89,10 @@ pub struct RunArgs {
     /// fewer steps).
     #[arg(long)]
     pub full_runs: bool,
+    /// Keep the actual TCP states of each stage's run as `tcp_<stage>.csv` (the launcher then cuts each stage's
+    /// part, `part_<stage>.stl`, beside the final `part.stl`).
+    #[arg(long)]
+    pub stage_parts: bool,
 }
 
 /// Subcommands.
@@ -196,6 +200,7 @@ impl RunArgs {
         }
         settings.workflow.record_every = usize::try_from(self.record_every).unwrap_or(usize::MAX);
         settings.workflow.checkpoints = !self.full_runs;
+        settings.workflow.stage_parts = self.stage_parts;
         settings
     }
 }

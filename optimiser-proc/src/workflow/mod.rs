@@ -108,6 +108,8 @@ pub struct WorkflowParams {
     pub record_every: usize,
     /// Re-simulate from checkpoints where the peers keep them ([`resim`]; default true, `--full-runs` false).
     pub checkpoints: bool,
+    /// Keep each stage's TCP states as `tcp_<stage>.csv` (default false, `--stage-parts`).
+    pub stage_parts: bool,
 }
 
 impl WorkflowParams {
@@ -139,6 +141,7 @@ impl WorkflowParams {
             optimise: true,
             record_every: 1,
             checkpoints: true,
+            stage_parts: false,
         }
     }
 }
@@ -438,6 +441,11 @@ impl<'a, T: Transport> Workflow<'a, T> {
     fn finish_stage(&mut self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
         let name = stage.name();
         self.keep_run(sim, &format!("run_{name}.csv"))?;
+        if self.params.stage_parts {
+            let to = self.out.join(format!("tcp_{name}.csv"));
+            RunFiles::keep_as(&sim.files.tcp_csv, &to).map_err(|e| io_err(&to, e))?;
+            self.wrote(&[&to]);
+        }
         let mut metrics = sim.metrics.clone();
         metrics.vibration = crate::vibration::vibration(&sim.samples);
         if let Some(v) = metrics.vibration.filter(|v| v.growing) {
