@@ -55,7 +55,13 @@ impl RunSettings {
     pub fn most_runs(&self) -> usize {
         let (w, f) = (&self.workflow, &self.feedrate);
         let per_window = if w.optimise {
-            f.nelder_mead.max_evaluations * (1 + f.recompensation_iterations)
+            // Each evaluation: its run, then the re-compensation (the ILC's line search may take two
+            // co-simulations per iteration).
+            let recompensation = match w.compensation.method {
+                crate::compensation::CompensationMethod::Mirror => f.recompensation_iterations,
+                crate::compensation::CompensationMethod::Ilc => 2 * f.recompensation_iterations,
+            };
+            f.nelder_mead.max_evaluations * (1 + recompensation)
         } else {
             0
         };
