@@ -154,7 +154,7 @@ pub struct Simulated {
     pub trajectory: Trajectory,
     /// The error sample of every step (t, s, e, in cut): what the metrics, the compensation and the feedrate
     /// stage use.
-    pub samples: Arc<[ErrorSample]>,
+    pub samples: Arc<Vec<ErrorSample>>,
     /// Metrics.
     pub metrics: StageMetrics,
     /// The run's CSV and TCP states on disk (removed with the last clone unless a stage kept them).
@@ -422,7 +422,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
         self.summary.co_simulations += 1;
         Ok(Simulated {
             trajectory: traj.clone(),
-            samples: run.samples.into(),
+            samples: Arc::new(run.samples),
             metrics,
             files: Arc::new(run.files),
         })
