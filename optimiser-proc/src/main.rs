@@ -14,7 +14,7 @@ use job::{Job, JobSource, Stage};
 use optimiser_proc::config::RunSettings;
 use optimiser_proc::record::write_file;
 use optimiser_proc::workflow::summary::{stages_table, window_study_table, Summary};
-use optimiser_proc::workflow::{prepare_trajectory, StageError, Workflow};
+use optimiser_proc::workflow::{checked_trajectory, prepare_trajectory, StageError, Workflow};
 use optimiser_proc::Cosim;
 use trajectory::Trajectory;
 
@@ -134,7 +134,7 @@ fn connect_set(c: &ConnectArgs) -> Result<(Job, JobSource, Trajectory, Cosim<Iox
         exit_code::RUN_FAILED
     })?;
     let (job, src, traj) = Job::load(&c.job)
-        .and_then(|(j, src)| prepare_trajectory(&j, &src).map(|(t, _)| (j, src, t)))
+        .and_then(|(j, src)| checked_trajectory(&j, &src).map(|t| (j, src, t)))
         .map_err(|e| fail(Some(&c.prefix), exit_code::BAD_INPUT, &e))?;
     job.warn_program();
     let transport =

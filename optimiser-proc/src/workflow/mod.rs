@@ -256,10 +256,20 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> StageError {
 /// The job's nominal trajectory and its setpoints. What the job means for the robot (reach) and the cutter
 /// (engagement) is checked by those processes, which report in the handshake.
 pub fn prepare_trajectory(job: &Job, src: &JobSource) -> Result<(Trajectory, Plan), JobError> {
-    let traj = job.trajectory(src)?;
+    let traj = checked_trajectory(job, src)?;
     let plan = plan_from(&traj, job.dt())
         .map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
     Ok((traj, plan))
+}
+
+/// The job's nominal trajectory, checked to sample at the job's time step as [`prepare_trajectory`] does, but
+/// not sampled (a long program's plan takes 240 B per step: the runs generate their setpoints as they go).
+pub fn checked_trajectory(job: &Job, src: &JobSource) -> Result<Trajectory, JobError> {
+    let traj = job.trajectory(src)?;
+    // The stream checks the time step and the profile (what sampling would refuse) before yielding anything.
+    let _ = crate::plan::stream(&traj, job.dt())
+        .map_err(|e| JobError::invalid(src, "path", "(sampling)", e.to_string()))?;
+    Ok(traj)
 }
 
 impl<'a, T: Transport> Workflow<'a, T> {
@@ -385,6 +395,12 @@ impl<'a, T: Transport> Workflow<'a, T> {
         )?;
         let wall_s = t0.elapsed().as_secs_f64();
         let (samples, files) = sink.finish().map_err(io)?;
+        tracing::debug!(
+            steps,
+            rss_mb = ?summary::rss_mb(),
+            peak_rss_mb = ?summary::peak_rss_mb(),
+            "co-simulation done"
+        );
         Ok(RunOutput {
             samples,
             files,
@@ -409,6 +425,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             self.sections.as_deref(),
         )
         .map_err(|source| StageError::Metrics { stage, source })?;
+        tracing::debug!(rss_mb = ?summary::rss_mb(), peak_rss_mb = ?summary::peak_rss_mb(), "metrics done");
         let log = RunLog {
             stage,
             iteration,
@@ -473,7 +490,9 @@ impl<'a, T: Transport> Workflow<'a, T> {
         }
         self.finished.retain(|(n, _)| *n != stage);
         self.finished.push((stage, sim.clone()));
+        tracing::debug!(rss_mb = ?summary::rss_mb(), peak_rss_mb = ?summary::peak_rss_mb(), "before the figures");
         let figures = self.plot()?;
+        tracing::debug!(rss_mb = ?summary::rss_mb(), peak_rss_mb = ?summary::peak_rss_mb(), "figures done");
         for f in &figures {
             self.wrote(&[&f.svg, &f.png]);
         }

@@ -343,8 +343,17 @@ fn section_rows(name: &str, sections: &[SectionMetrics]) -> String {
 
 /// This process's peak resident set size (MB): `VmHWM` of `/proc/self/status` (Linux).
 pub fn peak_rss_mb() -> Option<f64> {
+    proc_status_mb("VmHWM:")
+}
+
+/// This process's resident set size now (MB): `VmRSS` of `/proc/self/status` (Linux).
+pub fn rss_mb() -> Option<f64> {
+    proc_status_mb("VmRSS:")
+}
+
+fn proc_status_mb(key: &str) -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let line = status.lines().find(|l| l.starts_with(key))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
 }
