@@ -116,26 +116,22 @@ impl<T: Transport> Workflow<'_, T> {
                 None => mirror_step,
             };
             let before = best.metrics.accumulated_error_mm2;
-            let mut improved = false;
-            for alpha in [1.0, 0.5, 0.25] {
-                if sims >= budget {
-                    break;
-                }
-                let mut traj = best.trajectory.clone();
-                ilc::apply(&mut traj, &base, &step, alpha)?;
-                sims += 1;
-                let sim = self.simulate(&traj, stage, sims)?;
-                self.keep_run(&sim, &format!("run_{}_{sims:02}.csv", stage.name()))?;
-                runs.push(Signals::from_samples(&sim.trajectory, &sim.samples, stride));
-                if sim.metrics.accumulated_error_mm2 < before {
-                    best = sim;
-                    improved = true;
-                    break;
-                }
-                if !from_model {
-                    // The mirroring step failed: identify a model from its run before shortening it.
-                    break;
-                }
+            // A failed mirroring step is not shortened: a model is identified from its run first.
+            let found = self.line_search(
+                &best,
+                &base,
+                &step,
+                stage,
+                !from_model,
+                &mut sims,
+                budget,
+                |sim| {
+                    runs.push(Signals::from_samples(&sim.trajectory, &sim.samples, stride));
+                },
+            )?;
+            let improved = found.is_some();
+            if let Some(sim) = found {
+                best = sim;
             }
             if improved {
                 accepted += 1;
@@ -149,6 +145,42 @@ impl<T: Transport> Workflow<'_, T> {
         let pairs: Vec<(&Signals, &Signals)> = runs.windows(2).map(|w| (&w[0], &w[1])).collect();
         self.ilc_model = ilc::identify(&pairs, n_taps).filter(ilc::Fir::usable);
         Ok(best)
+    }
+
+    /// The line search of an ILC iteration: δ = `base` + α·`step` from `best`'s trajectory at α = 1, ½, ¼ (only
+    /// α = 1 when `once`), each co-simulated as iteration `sims` + 1 of `stage` (its CSV kept) and passed to
+    /// `tried`, until one lowers `best`'s accumulated error or `sims` reaches `budget`. That run, or `None`.
+    #[allow(clippy::too_many_arguments)]
+    fn line_search(
+        &mut self,
+        best: &Simulated,
+        base: &[Vector3<f64>],
+        step: &[Vector3<f64>],
+        stage: Stage,
+        once: bool,
+        sims: &mut usize,
+        budget: usize,
+        mut tried: impl FnMut(&Simulated),
+    ) -> Result<Option<Simulated>, StageError> {
+        let before = best.metrics.accumulated_error_mm2;
+        for alpha in [1.0, 0.5, 0.25] {
+            if *sims >= budget {
+                break;
+            }
+            let mut traj = best.trajectory.clone();
+            ilc::apply(&mut traj, base, step, alpha)?;
+            *sims += 1;
+            let sim = self.simulate(&traj, stage, *sims)?;
+            self.keep_run(&sim, &format!("run_{}_{:02}.csv", stage.name(), *sims))?;
+            tried(&sim);
+            if sim.metrics.accumulated_error_mm2 < before {
+                return Ok(Some(sim));
+            }
+            if once {
+                break;
+            }
+        }
+        Ok(None)
     }
 
     /// Re-compensation inside one objective evaluation of the feedrate stage (paper §2.2, Fig. 2) with the ILC
@@ -184,24 +216,9 @@ impl<T: Transport> Workflow<'_, T> {
             );
             let step = fir.masked(&step, &vec![Vector3::zeros(); step.len()]);
             let before = best.metrics.accumulated_error_mm2;
-            let mut improved = false;
-            for alpha in [1.0, 0.5, 0.25] {
-                if sims >= budget {
-                    break;
-                }
-                let mut traj = best.trajectory.clone();
-                ilc::apply(&mut traj, &base, &step, alpha)?;
-                sims += 1;
-                let sim = self.simulate(&traj, stage, sims)?;
-                self.keep_run(&sim, &format!("run_{}_{sims:02}.csv", stage.name()))?;
-                if sim.metrics.accumulated_error_mm2 < before {
-                    best = sim;
-                    improved = true;
-                    break;
-                }
-            }
-            if !improved {
-                break;
+            match self.line_search(&best, &base, &step, stage, false, &mut sims, budget, |_| {})? {
+                Some(sim) => best = sim,
+                None => break,
             }
             accepted += 1;
             if best.metrics.accumulated_error_mm2 > before * (1.0 - p.min_improvement) {
