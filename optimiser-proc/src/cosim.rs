@@ -9,17 +9,6 @@ use ipc_types::{
     Setpoint, StatusKind, TcpState, Transport, DEFAULT_SETPOINT_WINDOW,
 };
 
-/// What one run produced, step by step.
-#[derive(Debug, Clone, Default)]
-pub struct RunTrace {
-    /// Run id.
-    pub run_id: u64,
-    /// Actual TCP state per step.
-    pub tcp: Vec<TcpState>,
-    /// Milling force per step.
-    pub force: Vec<MillingForce>,
-}
-
 /// A connected co-simulation seen from the optimiser.
 pub struct Cosim<T: Transport> {
     ep: Endpoint<T>,
@@ -57,35 +46,9 @@ impl<T: Transport> Cosim<T> {
         &mut self.ep
     }
 
-    /// Run the setpoints (step indices 0..n, times n·dt) from the initial state (stock and robot reset).
-    /// `on_step` is called after each step (progress reporting).
-    pub fn run(
-        &mut self,
-        setpoints: &[Setpoint],
-        dt: f64,
-        mut on_step: impl FnMut(u64),
-    ) -> Result<RunTrace, CosimError> {
-        let mut trace = RunTrace {
-            run_id: self.next_run_id,
-            tcp: Vec::with_capacity(setpoints.len()),
-            force: Vec::with_capacity(setpoints.len()),
-        };
-        self.run_streamed(
-            setpoints.len() as u64,
-            dt,
-            setpoints.iter().copied(),
-            |n, tcp, f| {
-                trace.tcp.push(*tcp);
-                trace.force.push(*f);
-                on_step(n);
-            },
-        )?;
-        Ok(trace)
-    }
-
-    /// [`Cosim::run`] with the setpoints drawn from an iterator as the window ahead of the robot needs them
-    /// (`steps` of them) and each step's TCP state and milling force handed to `on_step` as it completes: a run
-    /// of any length in bounded memory. Returns the run id.
+    /// Run `steps` setpoints (step indices 0..n, times n·dt) from the initial state (stock and robot reset),
+    /// drawn from an iterator as the window ahead of the robot needs them, each step's TCP state and milling force
+    /// handed to `on_step` as it completes: a run of any length in bounded memory. Returns the run id.
     pub fn run_streamed(
         &mut self,
         steps: u64,

@@ -14,9 +14,7 @@ use std::path::{Path, PathBuf};
 use ipc_types::{Machine, MillingForce, Setpoint, SpindleMode, TcpState};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-use crate::cosim::RunTrace;
 use crate::metrics::ErrorSample;
-use crate::plan::Plan;
 
 /// One step of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,17 +76,6 @@ pub fn spindle_load(tcp: &TcpState, f: &MillingForce, job_speed: f64) -> (f64, f
     let axis = q * Vector3::z();
     let torque = -Vector3::from(f.moment).dot(&axis);
     (torque, torque * spindle_speed(&tcp.machine, job_speed))
-}
-
-/// Join a plan and a run trace into records; `job_speed` is the job's spindle speed (rad/s), used where the
-/// program commands none.
-pub fn records(plan: &Plan, trace: &RunTrace, job_speed: f64) -> Vec<StepRecord> {
-    plan.setpoints
-        .iter()
-        .zip(&plan.nominal)
-        .zip(trace.tcp.iter().zip(&trace.force))
-        .map(|((sp, nom), (tcp, f))| record(sp, nom, tcp, f, job_speed))
-        .collect()
 }
 
 /// Column names of the per-run CSV (SI; the unit ends each name).
