@@ -224,15 +224,24 @@ fn run_stages<T: ipc_types::Transport>(
         if quiet {
             return;
         }
-        let line = format!(
-            "{:<12} #{:<3} cord {:8.1} µm  accumulated {:10.5} mm²  below threshold {:5.1} %  ({:.1} s)",
-            r.stage.name(),
-            r.iteration,
-            r.cord_error_um,
-            r.accumulated_error_mm2,
-            r.share_below_threshold * 100.0,
-            r.wall_s
-        );
+        let line = match r.stopped_at_mm {
+            None => format!(
+                "{:<12} #{:<3} cord {:8.1} µm  accumulated {:10.5} mm²  below threshold {:5.1} %  ({:.1} s)",
+                r.stage.name(),
+                r.iteration,
+                r.cord_error_um,
+                r.accumulated_error_mm2,
+                r.share_below_threshold * 100.0,
+                r.wall_s
+            ),
+            Some(at) => format!(
+                "{:<12} #{:<3} stopped at s = {at:.1} mm: accumulated ≥ {:.5} mm², no better than the best  ({:.1} s)",
+                r.stage.name(),
+                r.iteration,
+                r.accumulated_error_mm2,
+                r.wall_s
+            ),
+        };
         // Not on a terminal the bar draws nothing, and would swallow its lines too.
         if lines.is_hidden() {
             eprintln!("{line}");

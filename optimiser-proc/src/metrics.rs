@@ -353,7 +353,8 @@ pub fn station_errors_in(
         s_end_m: s_hi,
         spacing_m,
     };
-    if k_hi < k_lo {
+    // (s_hi < s_lo: a station range that ends before the samples reach it.)
+    if k_hi < k_lo || s_hi < s_lo {
         return Err(no_stations);
     }
     let count = k_hi - k_lo + 1.0;

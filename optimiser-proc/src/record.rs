@@ -275,6 +275,11 @@ impl RunSink {
         copy_rows(&files.tcp_csv, c, &mut self.tcp)
     }
 
+    /// The error samples of the steps so far.
+    pub fn samples(&self) -> &[ErrorSample] {
+        &self.samples
+    }
+
     /// Record step `n`.
     pub fn step(
         &mut self,

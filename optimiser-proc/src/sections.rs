@@ -212,3 +212,77 @@ pub fn section_metrics(
         vibration: None,
     })
 }
+
+/// The station errors (m) of Eq. 7 that a run whose first steps are `samples` has already passed, in the order
+/// [`section_metrics`] sums them: a prefix of the run's final station list whatever its later steps. Each
+/// station interpolates the two samples around it in s, so a station before the last sample's s keeps its value;
+/// a pass not yet begun, or not yet cut, contributes nothing.
+pub fn passed_stations(
+    samples: &[ErrorSample],
+    params: &MetricsParams,
+    sections: Option<&[CutSection]>,
+) -> Vec<f64> {
+    let mut all: Vec<f64> = Vec::new();
+    let Some(last) = samples.last() else {
+        return all;
+    };
+    let spacing = params.station_spacing_m;
+    // The stations strictly before `end` (the last sample's s): the last one may sit within rounding of the
+    // last sample, clamped onto it, and move when the next samples come.
+    let before = |st: crate::metrics::StationErrors, end: f64| {
+        st.s_m
+            .into_iter()
+            .zip(st.error_m)
+            .take_while(move |(s, _)| *s < end)
+            .map(|(_, e)| e)
+    };
+    let Some(sections) = sections.filter(|s| !s.is_empty()) else {
+        if let (Some((_, b)), Ok(st)) = (
+            cutting_interval(samples),
+            station_errors_in(samples, spacing, None),
+        ) {
+            all.extend(before(st, samples[b].s));
+        }
+        return all;
+    };
+    for sec in sections {
+        let part = slice_in(samples, sec.run);
+        if part.is_empty() {
+            break;
+        }
+        let done = last.s > sec.run.1;
+        let stations = match cutting_interval(part) {
+            Some(_) => sec.stations,
+            None if done => sec.stations.or(Some(sec.run)),
+            None => break,
+        };
+        if let Ok(st) = station_errors_in(part, spacing, stations) {
+            if done {
+                all.extend(st.error_m);
+            } else {
+                all.extend(before(st, last.s));
+            }
+        }
+        if !done {
+            break;
+        }
+    }
+    all
+}
+
+/// A lower bound (mm²) of the accumulated error (Eq. 7) that [`section_metrics`] will give a run whose first
+/// steps are `samples`, whatever its later steps: the sum over its [`passed_stations`]. They are summed in the
+/// order [`section_metrics`] sums the whole list and every term is ≥ 0, so the partial sum never exceeds the full
+/// one, in floating point too. Lets a line search stop a run that can no longer beat the best one
+/// ([`crate::workflow`]).
+pub fn accumulated_lower_bound(
+    samples: &[ErrorSample],
+    params: &MetricsParams,
+    sections: Option<&[CutSection]>,
+) -> f64 {
+    passed_stations(samples, params, sections)
+        .iter()
+        .map(|e| e * e)
+        .sum::<f64>()
+        * 1e6
+}

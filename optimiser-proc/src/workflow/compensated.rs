@@ -12,6 +12,9 @@ use nalgebra::Vector3;
 use crate::compensation::{cut_range, mirror, mirror_in, CompensationMethod};
 use crate::ilc::{self, Signals};
 
+use crate::metrics::ErrorSample;
+
+use super::runs::Trial;
 use super::{Simulated, StageError, Workflow};
 
 /// Ridge of the norm-optimal update relative to the operator's mean squared column norm ([`crate::ilc`]).
@@ -45,7 +48,7 @@ impl<T: Transport> Workflow<'_, T> {
                 (None, _) => mirror(&mut traj, &last_recs, &p)?,
             }
             let sim = self.simulate(&traj, stage, it)?;
-            self.keep_run(&sim, &format!("run_{}_{it:02}.csv", stage.name()))?;
+            self.keep_run(&sim.files, &format!("run_{}_{it:02}.csv", stage.name()))?;
             let improved = sim.metrics.accumulated_error_mm2
                 < best.metrics.accumulated_error_mm2 * (1.0 - p.min_improvement);
             let better = sim.metrics.accumulated_error_mm2 < best.metrics.accumulated_error_mm2;
@@ -125,8 +128,8 @@ impl<T: Transport> Workflow<'_, T> {
                 !from_model,
                 &mut sims,
                 budget,
-                |sim| {
-                    runs.push(Signals::from_samples(&sim.trajectory, &sim.samples, stride));
+                |traj, samples| {
+                    runs.push(Signals::from_samples(traj, samples, stride));
                 },
             )?;
             let improved = found.is_some();
@@ -149,7 +152,9 @@ impl<T: Transport> Workflow<'_, T> {
 
     /// The line search of an ILC iteration: δ = `base` + α·`step` from `best`'s trajectory at α = 1, ½, ¼ (only
     /// α = 1 when `once`), each co-simulated as iteration `sims` + 1 of `stage` (its CSV kept) and passed to
-    /// `tried`, until one lowers `best`'s accumulated error or `sims` reaches `budget`. That run, or `None`.
+    /// `tried` (its trajectory and samples), until one lowers `best`'s accumulated error or `sims` reaches
+    /// `budget`. That run, or `None`. A trial stops as soon as the stations it has passed already hold
+    /// `best`'s accumulated error ([`super::runs`]): the same decision as its whole run.
     #[allow(clippy::too_many_arguments)]
     fn line_search(
         &mut self,
@@ -160,7 +165,7 @@ impl<T: Transport> Workflow<'_, T> {
         once: bool,
         sims: &mut usize,
         budget: usize,
-        mut tried: impl FnMut(&Simulated),
+        mut tried: impl FnMut(&trajectory::Trajectory, &[ErrorSample]),
     ) -> Result<Option<Simulated>, StageError> {
         let before = best.metrics.accumulated_error_mm2;
         for alpha in [1.0, 0.5, 0.25] {
@@ -170,11 +175,19 @@ impl<T: Transport> Workflow<'_, T> {
             let mut traj = best.trajectory.clone();
             ilc::apply(&mut traj, base, step, alpha)?;
             *sims += 1;
-            let sim = self.simulate(&traj, stage, *sims)?;
-            self.keep_run(&sim, &format!("run_{}_{:02}.csv", stage.name(), *sims))?;
-            tried(&sim);
-            if sim.metrics.accumulated_error_mm2 < before {
-                return Ok(Some(sim));
+            let name = format!("run_{}_{:02}.csv", stage.name(), *sims);
+            match self.trial(&traj, stage, *sims, before)? {
+                Trial::Done(sim) => {
+                    self.keep_run(&sim.files, &name)?;
+                    tried(&traj, &sim.samples);
+                    if sim.metrics.accumulated_error_mm2 < before {
+                        return Ok(Some(sim));
+                    }
+                }
+                Trial::Stopped { samples, files } => {
+                    self.keep_run(&files, &name)?;
+                    tried(&traj, &samples);
+                }
             }
             if once {
                 break;
@@ -216,7 +229,16 @@ impl<T: Transport> Workflow<'_, T> {
             );
             let step = fir.masked(&step, &vec![Vector3::zeros(); step.len()]);
             let before = best.metrics.accumulated_error_mm2;
-            match self.line_search(&best, &base, &step, stage, false, &mut sims, budget, |_| {})? {
+            match self.line_search(
+                &best,
+                &base,
+                &step,
+                stage,
+                false,
+                &mut sims,
+                budget,
+                |_, _| {},
+            )? {
                 Some(sim) => best = sim,
                 None => break,
             }
@@ -260,9 +282,16 @@ impl<T: Transport> Workflow<'_, T> {
                 self.compensate_ilc(initial.clone(), Stage::Compensated, n, ranges.as_deref())?
             }
         };
-        let tried: Vec<(usize, f64, f64)> = self.summary.runs[first_run..]
+        let tried: Vec<(usize, f64, f64, Option<f64>)> = self.summary.runs[first_run..]
             .iter()
-            .map(|r| (r.iteration, r.accumulated_error_mm2, r.cord_error_um))
+            .map(|r| {
+                (
+                    r.iteration,
+                    r.accumulated_error_mm2,
+                    r.cord_error_um,
+                    r.stopped_at_mm,
+                )
+            })
             .collect();
         let (a0, c0) = (
             initial.metrics.accumulated_error_mm2,
@@ -270,7 +299,10 @@ impl<T: Transport> Workflow<'_, T> {
         );
         let list = tried
             .iter()
-            .map(|(k, a, c)| format!("#{k} {a:.5} mm² / {c:.1} µm"))
+            .map(|(k, a, c, stop)| match stop {
+                None => format!("#{k} {a:.5} mm² / {c:.1} µm"),
+                Some(at) => format!("#{k} ≥ {a:.5} mm², stopped at s = {at:.1} mm"),
+            })
             .collect::<Vec<_>>()
             .join(", ");
         if n == 0 {
@@ -282,7 +314,7 @@ impl<T: Transport> Workflow<'_, T> {
         } else if best.metrics.accumulated_error_mm2 < a0 {
             let k = tried
                 .iter()
-                .find(|(_, a, _)| *a == best.metrics.accumulated_error_mm2)
+                .find(|(_, a, _, stop)| stop.is_none() && *a == best.metrics.accumulated_error_mm2)
                 .map_or(0, |t| t.0);
             self.set_status(
                 Stage::Compensated,

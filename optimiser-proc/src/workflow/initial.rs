@@ -10,7 +10,8 @@ use trajectory::Trajectory;
 
 use crate::sections::{narrow_to_cut, nominal_sections};
 
-use super::{Simulated, StageError, Workflow};
+use super::runs::RunPlan;
+use super::{resim, Simulated, StageError, Workflow};
 
 impl<T: Transport> Workflow<'_, T> {
     /// Stage 1: the trajectory as the CAM gave it. Fixes the common station range to the nominal engagement
@@ -19,7 +20,26 @@ impl<T: Transport> Workflow<'_, T> {
         self.station_range = self.cosim.engagement().map(|e| (e[0], e[1]));
         self.summary.station_range_mm = self.station_range.map(|(a, b)| [a * 1e3, b * 1e3]);
         let nominal = nominal_sections(&traj.path, self.station_range, self.job.program.as_ref());
-        let run = self.run_once(traj)?;
+        // A checkpoint a little before the first node a compensation may move (the nominal engagement less the
+        // cut margin and a lead): the later runs whose setpoints begin as this one's start there ([`resim`]).
+        let save = match self.station_range {
+            Some((s_in, _)) => {
+                let target = s_in - self.params.compensation.cut_margin - resim::LEAD;
+                let dt = self.job.dt();
+                match trajectory::setpoints(&traj.path, &traj.profile, dt)?
+                    .position(|x| x.s >= target)
+                {
+                    Some(k) if k > 0 => vec![(k, 1)],
+                    _ => Vec::new(),
+                }
+            }
+            None => Vec::new(),
+        };
+        let plan = RunPlan {
+            stop_at_mm2: None,
+            save: save.clone(),
+        };
+        let run = self.run_once(traj, &plan)?;
         if nominal.len() > 1 {
             // Several passes: keep where the initial run cut (the stock carries over from pass to pass).
             let (kept, air) = narrow_to_cut(&nominal, &run.samples);
@@ -43,6 +63,13 @@ impl<T: Transport> Workflow<'_, T> {
             self.sections = Some(nominal);
         }
         let sim = self.evaluate(traj, run, Stage::Initial, 0)?;
+        self.reference = None;
+        if self.params.checkpoints && self.cosim.checkpoints() && !save.is_empty() {
+            self.reference = Some(resim::Reference {
+                sim: sim.clone(),
+                steps: save.iter().map(|(k, _)| *k).collect(),
+            });
+        }
         let n = sim.metrics.sections.len();
         self.set_status(
             Stage::Initial,

@@ -19,17 +19,11 @@
 //! failure keeps what earlier stages wrote. Every run is evaluated on the same stations: the job's nominal
 //! engagement range, reported by cutter-proc in the handshake ([`crate::metrics`], "Common station range").
 //!
-//! # Re-simulation from checkpoints (a design, not implemented)
-//! Every objective evaluation of the feedrate stage changes the trajectory only inside the troubled sections and
-//! after them, so a run could start from the state just before the first section instead of from the beginning.
-//! What exists: runs are independent `RunStart` commands; the cutter honours their `reset` flag (1 = fresh stock;
-//! the robot always restarts at the first setpoint's equilibrium); each run numbers its steps from 0 with times
-//! n·dt; both models keep their whole state in a `Data`-style struct (robot: joint and flexible DOF state of the
-//! generalised-α integrator; cutter: the tri-dexel grids), so a copy is a state snapshot. What a checkpoint needs
-//! on top: a `Snapshot{step}` / `Restore{id}` pair of control messages that make robot-proc and cutter-proc copy
-//! and restore that state, a `RunStart` field giving the first step index (so that steps and times continue those
-//! of the checkpoint), the robot honouring `reset = 0`, and `Workflow::simulate` starting the setpoint stream at
-//! the checkpoint's step and splicing the records before it from the reference run.
+//! # Shorter runs
+//! A co-simulation ([`runs`]) starts at the reference's last checkpoint before its first changed setpoint
+//! ([`resim`]: the initial run saves one before the first node a compensation may move, the feedrate stage one
+//! before each troubled area), and a line-search trial stops as soon as the stations it has passed hold the
+//! error it must beat. `--full-runs` runs every co-simulation from the initial state to its end.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -44,7 +38,7 @@ use crate::compensation::CompensationParams;
 use crate::cosim::Cosim;
 use crate::metrics::{ErrorSample, Gains, MetricsError, MetricsParams, StageMetrics};
 use crate::plan::{plan_from, Plan};
-use crate::record::{read_run_csv, write_file, RunFiles, RunSink, StepRecord};
+use crate::record::{read_run_csv, write_file, RunFiles, StepRecord};
 use crate::sections::{section_metrics, CutSection};
 
 use summary::{RunLog, StageStatus, Summary};
@@ -55,6 +49,7 @@ mod initial;
 pub mod manifest;
 pub mod optimised;
 pub mod resim;
+pub mod runs;
 pub mod summary;
 mod window_study;
 
@@ -178,14 +173,6 @@ impl Simulated {
     pub fn plan(&self, dt: f64) -> Result<Plan, StageError> {
         Ok(plan_from(&self.trajectory, dt)?)
     }
-}
-
-/// What a co-simulation produced: its error samples, its files, its number of steps and its wall time (s).
-struct RunOutput {
-    samples: Vec<ErrorSample>,
-    files: RunFiles,
-    steps: usize,
-    wall_s: f64,
 }
 
 /// The workflow's state: the connection, the results folder and what was produced so far.
@@ -338,82 +325,15 @@ impl<'a, T: Transport> Workflow<'a, T> {
         stage: Stage,
         iteration: usize,
     ) -> Result<Simulated, StageError> {
-        let run = self.run_once(traj)?;
+        let run = self.run_once(traj, &runs::RunPlan::default())?;
         self.evaluate(traj, run, stage, iteration)
-    }
-
-    /// Co-simulate a trajectory once, its setpoints generated and its records written to disk as the steps go
-    /// ([`RunSink`]): in memory only the error samples.
-    fn run_once(&mut self, traj: &Trajectory) -> Result<RunOutput, StageError> {
-        let dt = self.job.dt();
-        let setpoints = crate::plan::stream(traj, dt)?;
-        let steps = setpoints.len();
-        let files = RunFiles::new(&self.out.join(SCRATCH), self.next_run);
-        self.next_run += 1;
-        let io = |(path, e): (PathBuf, std::io::Error)| io_err(&path, e);
-        let mut sink = RunSink::create(
-            files,
-            steps,
-            self.params.record_every,
-            self.job.spindle_speed(),
-        )
-        .map_err(io)?;
-        // From the reference's last checkpoint before the first setpoint that differs from its, with its records
-        // up to there ([`resim`]); else from the initial state.
-        let resume = self.resume_point(traj)?;
-        let first = match &resume {
-            Some((c, id, r)) => {
-                sink.prefill(&r.sim.samples, &r.sim.files, *c, r.sim.samples.len())
-                    .map_err(resim::copy_err)?;
-                self.cosim.restore(*id)?;
-                *c
-            }
-            None => 0,
-        };
-        let mut setpoints = setpoints;
-        if first > 0 {
-            setpoints.nth(first - 1);
-        }
-        // Each setpoint with its nominal position, from when it is sent until its step completes (the window
-        // ahead of the robot).
-        let ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
-        let t0 = Instant::now();
-        self.cosim.run_from(
-            first as u64,
-            first == 0,
-            (steps - first) as u64,
-            dt,
-            setpoints.map(|(sp, nom)| {
-                ahead.borrow_mut().push_back((sp, nom));
-                sp
-            }),
-            |n, tcp, f| {
-                if let Some((sp, nom)) = ahead.borrow_mut().pop_front() {
-                    sink.step(n as usize, &sp, &nom, tcp, f);
-                }
-            },
-        )?;
-        let wall_s = t0.elapsed().as_secs_f64();
-        let (samples, files) = sink.finish().map_err(io)?;
-        tracing::debug!(
-            steps,
-            rss_mb = ?summary::rss_mb(),
-            peak_rss_mb = ?summary::peak_rss_mb(),
-            "co-simulation done"
-        );
-        Ok(RunOutput {
-            samples,
-            files,
-            steps,
-            wall_s,
-        })
     }
 
     /// The metrics of a run on the workflow's sections, logged as one co-simulation of `stage`.
     fn evaluate(
         &mut self,
         traj: &Trajectory,
-        run: RunOutput,
+        run: runs::RunOutput,
         stage: Stage,
         iteration: usize,
     ) -> Result<Simulated, StageError> {
@@ -433,6 +353,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             accumulated_error_mm2: metrics.accumulated_error_mm2,
             share_below_threshold: metrics.share_below_threshold,
             wall_s: run.wall_s,
+            stopped_at_mm: None,
         };
         (self.on_run)(&log);
         self.summary.runs.push(log);
@@ -445,10 +366,10 @@ impl<'a, T: Transport> Workflow<'a, T> {
         })
     }
 
-    /// Keep the run CSV of `sim` in the results folder as `name` (listed in the manifest).
-    fn keep_run(&mut self, sim: &Simulated, name: &str) -> Result<(), StageError> {
+    /// Keep the run CSV of `files` (a run's) in the results folder as `name` (listed in the manifest).
+    fn keep_run(&mut self, files: &RunFiles, name: &str) -> Result<(), StageError> {
         let to = self.out.join(name);
-        RunFiles::keep_as(&sim.files.run_csv, &to).map_err(|e| io_err(&to, e))?;
+        RunFiles::keep_as(&files.run_csv, &to).map_err(|e| io_err(&to, e))?;
         self.written.insert(name.to_string());
         Ok(())
     }
@@ -457,7 +378,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
     /// the stages so far — all of it stays on disk if a later stage fails.
     fn finish_stage(&mut self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
         let name = stage.name();
-        self.keep_run(sim, &format!("run_{name}.csv"))?;
+        self.keep_run(&sim.files, &format!("run_{name}.csv"))?;
         if self.params.stage_parts {
             let to = self.out.join(format!("tcp_{name}.csv"));
             RunFiles::keep_as(&sim.files.tcp_csv, &to).map_err(|e| io_err(&to, e))?;

@@ -61,10 +61,6 @@ impl Default for FeedrateParams {
     }
 }
 
-/// How far before a troubled area (and its re-compensation margin) the evaluations' checkpoint is taken (m of
-/// s): before the blend of an overlay held outside a short area and the path change of the nodes moved there.
-const CHECKPOINT_LEAD: f64 = 5e-3;
-
 impl<T: Transport> Workflow<'_, T> {
     /// Stage 3: local LSPB levels on the troubled areas of the compensated run, chosen by bounded Nelder–Mead on
     /// the accumulated error after re-compensating the sections at each evaluation (paper Fig. 2). The report
@@ -163,7 +159,7 @@ impl<T: Transport> Workflow<'_, T> {
             .map(|(a, _)| {
                 compensated
                     .samples
-                    .partition_point(|r| r.s < a - CHECKPOINT_LEAD)
+                    .partition_point(|r| r.s < a - super::resim::LEAD)
             })
             .collect();
         self.set_reference(compensated, &at)?;

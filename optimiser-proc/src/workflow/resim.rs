@@ -19,6 +19,10 @@ use trajectory::Trajectory;
 
 use super::{io_err, Simulated, StageError, Workflow};
 
+/// How far before the first node a later run may move the checkpoint is taken (m of s): before the spline
+/// segments that node shapes, and before the blend of a feedrate overlay held outside a short troubled area.
+pub const LEAD: f64 = 5e-3;
+
 /// A run to re-simulate from: its trajectory, its samples and files, and the steps at which both peers hold
 /// a checkpoint of its state (id = index + 1).
 #[derive(Debug, Clone)]

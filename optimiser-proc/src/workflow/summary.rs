@@ -29,6 +29,12 @@ pub struct RunLog {
     pub accumulated_error_mm2: f64,
     /// Share of stations below the threshold.
     pub share_below_threshold: f64,
+    /// A line-search trial stopped before its end once it could no longer beat the run it was tried against
+    /// (`workflow::runs`): the commanded abscissa where it stopped (mm). Its accumulated error is then the sum
+    /// over the stations passed (a lower bound of the whole run's), its cord error and share below the
+    /// threshold those of the part run. Absent for a run to its end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped_at_mm: Option<f64>,
     /// Wall time of the co-simulation (s): written to `timings.json`, not to `summary.json` (which stays
     /// byte-identical across reruns).
     #[serde(skip)]

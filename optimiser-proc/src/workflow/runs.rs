@@ -1,0 +1,226 @@
+//! One co-simulation of a trajectory: its setpoints generated as the robot's window needs them and its records
+//! written to disk as the steps arrive ([`RunSink`]), in memory only the error samples. A run starts at the
+//! reference's last checkpoint before its first changed setpoint when there is one ([`super::resim`]), and it
+//! goes in pieces — consecutive `RunStart`s that continue the peers' state (`reset` = 0), bit for bit an
+//! unbroken run (`tests/tests/checkpoint.rs`) — so that between two pieces it can
+//! - save a checkpoint of the peers' state (a step of [`RunPlan::save`]);
+//! - stop: a line-search trial is stopped as soon as the accumulated error (Eq. 7) over the stations it has
+//!   passed reaches the error it must beat ([`RunPlan::stop_at_mm2`],
+//!   [`crate::sections::accumulated_lower_bound`]): whatever its remaining steps, it would be rejected. The
+//!   decision is the one the whole run gives, exactly; what is lost is the rest of its records (its run CSV
+//!   ends there) and, for the ILC, the rest of its signals for the identification.
+//!
+//! `--full-runs` turns both the checkpoints and the stops off.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use ipc_types::Transport;
+use trajectory::Trajectory;
+
+use job::Stage;
+
+use crate::metrics::ErrorSample;
+use crate::record::{RunFiles, RunSink};
+
+use super::summary::RunLog;
+use super::{io_err, resim, summary, Simulated, StageError, Workflow, SCRATCH};
+
+/// What a run may do besides running to its end.
+#[derive(Debug, Clone, Default)]
+pub(super) struct RunPlan {
+    /// Stop once the accumulated error of the stations passed reaches this (mm²).
+    pub stop_at_mm2: Option<f64>,
+    /// Checkpoints to save on the way: (step, id), the state that starts `step`.
+    pub save: Vec<(usize, u64)>,
+}
+
+/// Where a run was stopped before its end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Stopped {
+    /// The accumulated error over the stations passed (mm²), ≥ the bound.
+    pub lower_bound_mm2: f64,
+    /// Commanded abscissa of the last step run (m).
+    pub s_m: f64,
+}
+
+/// What a co-simulation produced: its error samples, its files, its number of steps, its wall time (s) and
+/// where it was stopped early, if it was.
+pub(super) struct RunOutput {
+    pub samples: Vec<ErrorSample>,
+    pub files: RunFiles,
+    pub steps: usize,
+    pub wall_s: f64,
+    pub stopped: Option<Stopped>,
+}
+
+/// A line-search trial: run to its end, or stopped once it could no longer beat its bound.
+pub enum Trial {
+    /// Run to its end, with its metrics.
+    Done(Simulated),
+    /// Stopped: the samples and files of the part run.
+    Stopped {
+        samples: Vec<ErrorSample>,
+        files: RunFiles,
+    },
+}
+
+/// Pieces of a run that may be stopped: about this many per run, of at least [`MIN_PIECE`] steps.
+const PIECES: usize = 100;
+const MIN_PIECE: usize = 500;
+
+impl<T: Transport> Workflow<'_, T> {
+    /// Co-simulate `traj` once (module doc).
+    pub(super) fn run_once(
+        &mut self,
+        traj: &Trajectory,
+        plan: &RunPlan,
+    ) -> Result<RunOutput, StageError> {
+        let dt = self.job.dt();
+        let mut setpoints = crate::plan::stream(traj, dt)?;
+        let steps = setpoints.len();
+        let files = RunFiles::new(&self.out.join(SCRATCH), self.next_run);
+        self.next_run += 1;
+        let io = |(path, e): (PathBuf, std::io::Error)| io_err(&path, e);
+        let mut sink = RunSink::create(
+            files,
+            steps,
+            self.params.record_every,
+            self.job.spindle_speed(),
+        )
+        .map_err(io)?;
+        // From the reference's last checkpoint before the first setpoint that differs from its, with its records
+        // up to there ([`resim`]); else from the initial state.
+        let resume = self.resume_point(traj)?;
+        let first = match &resume {
+            Some((c, id, r)) => {
+                sink.prefill(&r.sim.samples, &r.sim.files, *c, r.sim.samples.len())
+                    .map_err(resim::copy_err)?;
+                self.cosim.restore(*id)?;
+                *c
+            }
+            None => 0,
+        };
+        if first > 0 {
+            setpoints.nth(first - 1);
+        }
+        let shortcuts = self.params.checkpoints;
+        let save: Vec<(usize, u64)> = if shortcuts && self.cosim.checkpoints() {
+            plan.save.clone()
+        } else {
+            Vec::new()
+        };
+        let stop_at = plan.stop_at_mm2.filter(|_| shortcuts);
+        let mut ends: Vec<usize> = save.iter().map(|(k, _)| *k).collect();
+        if stop_at.is_some() {
+            let piece = (steps / PIECES).max(MIN_PIECE);
+            ends.extend((first + piece..steps).step_by(piece));
+        }
+        ends.retain(|k| *k > first && *k < steps);
+        ends.push(steps);
+        ends.sort_unstable();
+        ends.dedup();
+        // Each setpoint with its nominal position, from when it is sent until its step completes (the window
+        // ahead of the robot).
+        let ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
+        let t0 = Instant::now();
+        let (mut at, mut stopped) = (first, None);
+        for end in ends {
+            self.cosim.run_from(
+                at as u64,
+                at == 0,
+                (end - at) as u64,
+                dt,
+                setpoints.by_ref().take(end - at).map(|(sp, nom)| {
+                    ahead.borrow_mut().push_back((sp, nom));
+                    sp
+                }),
+                |n, tcp, f| {
+                    if let Some((sp, nom)) = ahead.borrow_mut().pop_front() {
+                        sink.step(n as usize, &sp, &nom, tcp, f);
+                    }
+                },
+            )?;
+            at = end;
+            for (_, id) in save.iter().filter(|(k, _)| *k == at) {
+                self.cosim.save(*id)?;
+            }
+            if let (Some(bound), true) = (stop_at, at < steps) {
+                let lb = crate::sections::accumulated_lower_bound(
+                    sink.samples(),
+                    &self.params.metrics,
+                    self.sections.as_deref(),
+                );
+                if lb >= bound {
+                    let s_m = sink.samples().last().map_or(0.0, |r| r.s);
+                    tracing::debug!(
+                        step = at,
+                        s_m,
+                        lb,
+                        bound,
+                        "stopped: the run can no longer beat the bound"
+                    );
+                    stopped = Some(Stopped {
+                        lower_bound_mm2: lb,
+                        s_m,
+                    });
+                    break;
+                }
+            }
+        }
+        let wall_s = t0.elapsed().as_secs_f64();
+        let (samples, files) = sink.finish().map_err(io)?;
+        tracing::debug!(
+            steps,
+            rss_mb = ?summary::rss_mb(),
+            peak_rss_mb = ?summary::peak_rss_mb(),
+            "co-simulation done"
+        );
+        Ok(RunOutput {
+            samples,
+            files,
+            steps,
+            wall_s,
+            stopped,
+        })
+    }
+
+    /// Co-simulate `traj` as iteration `iteration` of `stage`, stopped as soon as it can no longer end with an
+    /// accumulated error below `bound_mm2` (module doc). A stopped run is logged with the figures of its part.
+    pub fn trial(
+        &mut self,
+        traj: &Trajectory,
+        stage: Stage,
+        iteration: usize,
+        bound_mm2: f64,
+    ) -> Result<Trial, StageError> {
+        let plan = RunPlan {
+            stop_at_mm2: Some(bound_mm2),
+            save: Vec::new(),
+        };
+        let run = self.run_once(traj, &plan)?;
+        let Some(stop) = run.stopped else {
+            return Ok(Trial::Done(self.evaluate(traj, run, stage, iteration)?));
+        };
+        let m = &self.params.metrics;
+        let passed = crate::sections::passed_stations(&run.samples, m, self.sections.as_deref());
+        let below = passed.iter().filter(|e| **e < m.threshold_m).count();
+        let log = RunLog {
+            stage,
+            iteration,
+            cord_error_um: crate::metrics::cord_error(&run.samples)
+                .map_or(0.0, |p| p.error_m * 1e6),
+            accumulated_error_mm2: stop.lower_bound_mm2,
+            share_below_threshold: below as f64 / passed.len().max(1) as f64,
+            wall_s: run.wall_s,
+            stopped_at_mm: Some(stop.s_m * 1e3),
+        };
+        (self.on_run)(&log);
+        self.summary.runs.push(log);
+        self.summary.co_simulations += 1;
+        Ok(Trial::Stopped {
+            samples: run.samples,
+            files: run.files,
+        })
+    }
+}

@@ -1,0 +1,70 @@
+//! A line-search trial stopped once it can no longer beat its bound (`optimiser_proc::workflow::runs`): on the
+//! short paper-case pass (flexible robot, dexel cutter), a trial of the initial trajectory against half its
+//! accumulated error stops before the end, its samples are bit for bit the first steps of the whole run, and the
+//! error it reports (the stations passed) lies between the bound and the whole run's accumulated error; against
+//! twice that error it runs to its end, in pieces, and gives the whole run's samples and metrics exactly. With
+//! `--full-runs` (`checkpoints = false`) it never stops.
+
+use cosim_tests::*;
+use job::Stage;
+use optimiser_proc::workflow::runs::Trial;
+
+#[test]
+fn a_stopped_trial_is_a_prefix_of_the_whole_run_and_bounds_its_error() {
+    let out = scratch("early-stop");
+    let mut set = InprocSet::start(&job("tests/jobs/short.toml"), "flexible", "dexel").unwrap();
+    let params = optimiser_proc::workflow::WorkflowParams::from_job(&set.job);
+    let traj = set.trajectory.clone();
+    let (initial, stopped, done, full_runs) = {
+        let mut wf = set.workflow(&out, params);
+        let initial = wf.initial(&traj).unwrap();
+        let a = initial.metrics.accumulated_error_mm2;
+        let stopped = wf.trial(&traj, Stage::Compensated, 1, 0.5 * a).unwrap();
+        let done = wf.trial(&traj, Stage::Compensated, 2, 2.0 * a).unwrap();
+        wf.params.checkpoints = false;
+        let full_runs = wf.trial(&traj, Stage::Compensated, 3, 0.5 * a).unwrap();
+        let logs = wf.summary.runs.clone();
+        (initial, (stopped, logs[1].clone()), done, full_runs)
+    };
+    set.finish().unwrap();
+    let a = initial.metrics.accumulated_error_mm2;
+    let n = initial.samples.len();
+
+    let (Trial::Stopped { samples, .. }, log) = stopped else {
+        panic!("the trial against half the error ran to its end");
+    };
+    println!(
+        "stopped at step {} of {n} (s = {:?} mm): ≥ {} mm² of {a} mm²",
+        samples.len(),
+        log.stopped_at_mm,
+        log.accumulated_error_mm2
+    );
+    assert!(samples.len() < n, "stopped before the end");
+    assert!(
+        samples[..] == initial.samples[..samples.len()],
+        "a prefix of the whole run, bit for bit"
+    );
+    assert!(
+        log.accumulated_error_mm2 >= 0.5 * a,
+        "the stop bound was reached"
+    );
+    assert!(
+        log.accumulated_error_mm2 <= a,
+        "a lower bound of the whole run's error"
+    );
+    assert_eq!(log.stopped_at_mm, Some(samples.last().unwrap().s * 1e3));
+
+    let Trial::Done(done) = done else {
+        panic!("the trial against twice the error was stopped");
+    };
+    assert!(
+        done.samples == initial.samples,
+        "pieces give the whole run bit for bit"
+    );
+    assert_eq!(done.metrics, initial.metrics);
+
+    let Trial::Done(full) = full_runs else {
+        panic!("--full-runs stopped a trial");
+    };
+    assert_eq!(full.metrics, initial.metrics);
+}
