@@ -181,7 +181,7 @@ impl<T: Transport> Workflow<'_, T> {
                     self.keep_run(&sim.files, &name)?;
                     tried(&traj, &sim.samples);
                     if sim.metrics.accumulated_error_mm2 < before {
-                        return Ok(Some(sim));
+                        return Ok(Some(*sim));
                     }
                 }
                 Trial::Stopped { samples, files } => {

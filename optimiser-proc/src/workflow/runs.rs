@@ -57,7 +57,7 @@ pub(super) struct RunOutput {
 /// A line-search trial: run to its end, or stopped once it could no longer beat its bound.
 pub enum Trial {
     /// Run to its end, with its metrics.
-    Done(Simulated),
+    Done(Box<Simulated>),
     /// Stopped: the samples and files of the part run.
     Stopped {
         samples: Vec<ErrorSample>,
@@ -200,7 +200,9 @@ impl<T: Transport> Workflow<'_, T> {
         };
         let run = self.run_once(traj, &plan)?;
         let Some(stop) = run.stopped else {
-            return Ok(Trial::Done(self.evaluate(traj, run, stage, iteration)?));
+            return Ok(Trial::Done(Box::new(
+                self.evaluate(traj, run, stage, iteration)?,
+            )));
         };
         let m = &self.params.metrics;
         let passed = crate::sections::passed_stations(&run.samples, m, self.sections.as_deref());
