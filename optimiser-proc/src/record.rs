@@ -275,6 +275,41 @@ impl RunSink {
         copy_rows(&files.tcp_csv, c, &mut self.tcp)
     }
 
+    /// End the run with the steps `j0`.. of a reference run of `ref_steps` steps that it has rejoined
+    /// (`workflow::resim::Join`), shifted by `shift` in time: their error samples, the reference's run-CSV rows
+    /// of those steps and its TCP rows, renumbered from the run's next step.
+    pub fn splice(
+        &mut self,
+        samples: &[ErrorSample],
+        files: &RunFiles,
+        j0: usize,
+        shift: f64,
+    ) -> Result<(), (PathBuf, std::io::Error)> {
+        let ref_steps = samples.len();
+        let next = self.samples.len();
+        self.samples
+            .extend(samples[j0..].iter().map(|x| ErrorSample {
+                t: x.t + shift,
+                ..*x
+            }));
+        let skip = (0..j0)
+            .filter(|&i| kept(samples[i].in_cut, i, ref_steps, self.every))
+            .count();
+        let shifted = |l: &str, fields: usize| -> String {
+            let mut parts: Vec<String> = l.split(',').map(str::to_string).collect();
+            if let Some(t) = parts.get(fields).and_then(|x| x.parse::<f64>().ok()) {
+                parts[fields] = (t + shift).to_string();
+            }
+            parts.join(",")
+        };
+        copy_rows_from(&files.run_csv, skip, &mut self.run, |_, l| shifted(l, 0))?;
+        copy_rows_from(&files.tcp_csv, j0, &mut self.tcp, |k, l| {
+            let row = shifted(l, 1);
+            let rest = row.split_once(',').map_or("", |(_, r)| r);
+            format!("{},{rest}", next + k)
+        })
+    }
+
     /// The error samples of the steps so far.
     pub fn samples(&self) -> &[ErrorSample] {
         &self.samples
@@ -350,6 +385,27 @@ fn copy_rows(
         })?;
         let l = l.map_err(err)?;
         writeln!(to, "{l}").map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Copy the rows after the first `skip` rows after the header of the CSV `from` to `to`, each as `map(k, row)`
+/// with k its index among the copied rows.
+fn copy_rows_from(
+    from: &Path,
+    skip: usize,
+    to: &mut impl std::io::Write,
+    map: impl Fn(usize, &str) -> String,
+) -> Result<(), (PathBuf, std::io::Error)> {
+    let err = |e| (from.to_path_buf(), e);
+    let f = std::fs::File::open(from).map_err(err)?;
+    for (k, l) in std::io::BufReader::new(f)
+        .lines()
+        .skip(1 + skip)
+        .enumerate()
+    {
+        let l = l.map_err(err)?;
+        writeln!(to, "{}", map(k, &l)).map_err(err)?;
     }
     Ok(())
 }

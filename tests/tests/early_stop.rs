@@ -19,10 +19,16 @@ fn a_stopped_trial_is_a_prefix_of_the_whole_run_and_bounds_its_error() {
         let mut wf = set.workflow(&out, params);
         let initial = wf.initial(&traj).unwrap();
         let a = initial.metrics.accumulated_error_mm2;
-        let stopped = wf.trial(&traj, Stage::Compensated, 1, 0.5 * a).unwrap();
-        let done = wf.trial(&traj, Stage::Compensated, 2, 2.0 * a).unwrap();
+        let stopped = wf
+            .trial(&traj, Stage::Compensated, 1, 0.5 * a, false)
+            .unwrap();
+        let done = wf
+            .trial(&traj, Stage::Compensated, 2, 2.0 * a, false)
+            .unwrap();
         wf.params.checkpoints = false;
-        let full_runs = wf.trial(&traj, Stage::Compensated, 3, 0.5 * a).unwrap();
+        let full_runs = wf
+            .trial(&traj, Stage::Compensated, 3, 0.5 * a, false)
+            .unwrap();
         let logs = wf.summary.runs.clone();
         (initial, (stopped, logs[1].clone()), done, full_runs)
     };

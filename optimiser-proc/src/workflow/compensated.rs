@@ -126,6 +126,8 @@ impl<T: Transport> Workflow<'_, T> {
                 &step,
                 stage,
                 !from_model,
+                // (The identification takes the whole of every run's signals: no splice.)
+                false,
                 &mut sims,
                 budget,
                 |traj, samples| {
@@ -154,7 +156,8 @@ impl<T: Transport> Workflow<'_, T> {
     /// α = 1 when `once`), each co-simulated as iteration `sims` + 1 of `stage` (its CSV kept) and passed to
     /// `tried` (its trajectory and samples), until one lowers `best`'s accumulated error or `sims` reaches
     /// `budget`. That run, or `None`. A trial stops as soon as the stations it has passed already hold
-    /// `best`'s accumulated error ([`super::runs`]): the same decision as its whole run.
+    /// `best`'s accumulated error ([`super::runs`]): the same decision as its whole run; with `splice` it also
+    /// stops where it has rejoined the reference ([`super::resim::Join`]).
     #[allow(clippy::too_many_arguments)]
     fn line_search(
         &mut self,
@@ -163,6 +166,7 @@ impl<T: Transport> Workflow<'_, T> {
         step: &[Vector3<f64>],
         stage: Stage,
         once: bool,
+        splice: bool,
         sims: &mut usize,
         budget: usize,
         mut tried: impl FnMut(&trajectory::Trajectory, &[ErrorSample]),
@@ -176,7 +180,7 @@ impl<T: Transport> Workflow<'_, T> {
             ilc::apply(&mut traj, base, step, alpha)?;
             *sims += 1;
             let name = format!("run_{}_{:02}.csv", stage.name(), *sims);
-            match self.trial(&traj, stage, *sims, before)? {
+            match self.trial(&traj, stage, *sims, before, splice)? {
                 Trial::Done(sim) => {
                     self.keep_run(&sim.files, &name)?;
                     tried(&traj, &sim.samples);
@@ -235,6 +239,7 @@ impl<T: Transport> Workflow<'_, T> {
                 &step,
                 stage,
                 false,
+                true,
                 &mut sims,
                 budget,
                 |_, _| {},

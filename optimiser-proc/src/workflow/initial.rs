@@ -38,6 +38,7 @@ impl<T: Transport> Workflow<'_, T> {
         let plan = RunPlan {
             stop_at_mm2: None,
             save: save.clone(),
+            splice: false,
         };
         let run = self.run_once(traj, &plan)?;
         if nominal.len() > 1 {

@@ -325,7 +325,11 @@ impl<'a, T: Transport> Workflow<'a, T> {
         stage: Stage,
         iteration: usize,
     ) -> Result<Simulated, StageError> {
-        let run = self.run_once(traj, &runs::RunPlan::default())?;
+        let plan = runs::RunPlan {
+            splice: true,
+            ..Default::default()
+        };
+        let run = self.run_once(traj, &plan)?;
         self.evaluate(traj, run, stage, iteration)
     }
 
@@ -354,6 +358,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             share_below_threshold: metrics.share_below_threshold,
             wall_s: run.wall_s,
             stopped_at_mm: None,
+            joined_at_mm: run.joined.map(|s| s * 1e3),
         };
         (self.on_run)(&log);
         self.summary.runs.push(log);

@@ -8,14 +8,32 @@
 //! The feedrate stage's evaluations change the trajectory only from a little before the first troubled area
 //! (its level's blend, the re-compensated nodes), so the stage saves checkpoints on the compensated trajectory
 //! just before each troubled area ([`Workflow::set_reference`]) and every evaluation starts at the last one
-//! before its first changed setpoint. A set whose peers do not declare checkpoints runs every co-simulation from
-//! the initial state. What is not done: stopping a run where it has rejoined the reference after the change
-//! (the feedrate levels shift every later step in time, so later steps never match bit for bit).
+//! before its first changed setpoint; the initial run saves one before the first node a compensation may move.
+//! A set whose peers do not declare checkpoints runs every co-simulation from the initial state.
+//!
+//! # Rejoining the reference
+//! After its last changed setpoint a run's setpoints are the reference's again, shifted in time by the
+//! difference of their durations (a feedrate level; none for a path change) ([`Join`]). Once its error has
+//! stayed within a tolerance of the reference's at the same abscissa over [`REJOIN_WINDOW`], the run is stopped
+//! and the reference's remaining records are spliced in, shifted ([`crate::record::RunSink::splice`]):
+//! - where nothing is measured any more — neither run cuts from there and every station of Eq. 7 is passed —
+//!   within [`AIR_TOLERANCE`]: the metrics are the whole run's exactly, only the air records after the splice
+//!   differ, by at most that;
+//! - before a later cut, within [`REJOIN_TOLERANCE`], only without a time shift (the cutter's spindle angle is
+//!   Ω·t: a shifted reference meets the stock with its teeth at other angles), and only when the reference
+//!   does not cut again within the tool's reach of the re-simulated part ([`Join::cuts_again`]: the stock
+//!   there may differ).
+//!
+//! `tests/tests/splice.rs` compares spliced runs with full re-runs. The ILC's compensation runs are not
+//! spliced: its identification uses the whole of every run's signals.
 
 use std::path::PathBuf;
 
 use ipc_types::Transport;
+use nalgebra::Vector3;
 use trajectory::Trajectory;
+
+use crate::metrics::ErrorSample;
 
 use super::{io_err, Simulated, StageError, Workflow};
 
@@ -88,6 +106,41 @@ impl<T: Transport> Workflow<'_, T> {
         Ok(())
     }
 
+    /// Where a run of `traj` becomes its reference's again ([`Join`]); `None` without a reference or when its
+    /// last setpoint already differs.
+    pub fn join_point(&self, traj: &Trajectory) -> Result<Option<Join>, StageError> {
+        let Some(r) = &self.reference else {
+            return Ok(None);
+        };
+        let rt = &r.sim.trajectory;
+        let shift = traj.duration() - rt.duration();
+        // (Durations that differ by rounding only: no shift.)
+        let shift = if shift.abs() <= 1e-12 { 0.0 } else { shift };
+        let dt = self.job.dt();
+        let mut last_diff = None;
+        let mut n_steps = 0;
+        for (n, x) in trajectory::setpoints(&traj.path, &traj.profile, dt)?.enumerate() {
+            n_steps = n + 1;
+            let t = x.t - shift;
+            let same = t >= 0.0 && {
+                let y = rt.setpoint_at(t);
+                (x.s - y.s).abs() <= SAME
+                    && (x.pose.translation.vector - y.pose.translation.vector).norm() <= SAME
+                    && (x.linear_velocity - y.linear_velocity).norm() <= SAME
+                    && x.pose.rotation.angle_to(&y.pose.rotation) <= SAME
+            };
+            if !same {
+                last_diff = Some(n);
+            }
+        }
+        let from = last_diff.map_or(0, |k| k + 1);
+        Ok((from < n_steps).then(|| Join {
+            reference: r.clone(),
+            shift,
+            from,
+        }))
+    }
+
     /// Where a run of `traj` may start instead of step 0: the last checkpoint of the reference at or before
     /// the first setpoint that differs from the reference's — its step, its id, and the reference.
     pub fn resume_point(
@@ -105,6 +158,99 @@ impl<T: Transport> Workflow<'_, T> {
             .rev()
             .find(|(_, k)| **k <= k0)
             .map(|(i, k)| (*k, i as u64 + 1, r.clone())))
+    }
+}
+
+/// The rejoin tolerance (m) where a cut remains after the splice: a run has rejoined its reference when its
+/// error stays this close to the reference's over [`REJOIN_WINDOW`], and the reference does not cut again near
+/// the part the run re-simulated ([`Join::cuts_again`]). Only a run without a time shift (a path change, no
+/// feedrate level) is spliced before a later cut: the cutter's spindle angle is Ω·t, so a shifted reference
+/// meets the stock with its teeth at other angles (a few µm of difference at the tooth frequency).
+pub const REJOIN_TOLERANCE: f64 = 1e-7;
+
+/// The rejoin tolerance (m) where nothing is measured after the splice (neither run cuts from there on and
+/// every station of Eq. 7 is passed): the metrics are those of the whole run exactly, only the records of the
+/// air moves after the splice may differ, by at most this.
+pub const AIR_TOLERANCE: f64 = 5e-6;
+
+/// The window (s) over which a rejoined run stays within [`REJOIN_TOLERANCE`]: two periods of a 6.6 Hz mode
+/// (the soft robot model's lowest), so that a residual vibration of the robot shows in it.
+pub const REJOIN_WINDOW: f64 = 0.3;
+
+/// Where a run's setpoints become its reference's again, shifted in time (a feedrate level changes the time at
+/// which every later abscissa is reached; a node displacement nothing): from step `from` on, the run's setpoint
+/// at t is the reference's at t − `shift`.
+#[derive(Debug, Clone)]
+pub struct Join {
+    /// The reference.
+    pub reference: Reference,
+    /// Time shift (s): the run's duration less the reference's.
+    pub shift: f64,
+    /// First step of the run from which every setpoint is the reference's, shifted.
+    pub from: usize,
+}
+
+/// Setpoints closer than this (m, m/s, rad) are the same (the shifted reference is sampled at other times than
+/// the run's grid, so equal setpoints differ by rounding).
+const SAME: f64 = 1e-9;
+
+/// The error of a reference's samples (on their own time grid) at time `t`, linearly interpolated.
+fn error_at(samples: &[ErrorSample], t: f64) -> Vector3<f64> {
+    let j = samples.partition_point(|r| r.t <= t);
+    match j {
+        0 => samples[0].error,
+        j if j >= samples.len() => samples[samples.len() - 1].error,
+        j => {
+            let (a, b) = (&samples[j - 1], &samples[j]);
+            let w = (t - a.t) / (b.t - a.t);
+            a.error + (b.error - a.error) * w
+        }
+    }
+}
+
+impl Join {
+    /// Whether `recent` (the run's last samples, [`REJOIN_WINDOW`] of them, all from step `from` on) stay within
+    /// `tolerance` (m) of the reference's error at the same abscissa.
+    pub fn rejoined(&self, recent: &[ErrorSample], tolerance: f64) -> bool {
+        let r = &self.reference.sim.samples;
+        recent
+            .iter()
+            .all(|x| (x.error - error_at(r, x.t - self.shift)).norm() <= tolerance)
+    }
+
+    /// The first step of the reference to splice after a run whose last sample is at `t` (s).
+    pub fn splice_from(&self, t: f64) -> usize {
+        self.reference
+            .sim
+            .samples
+            .partition_point(|r| r.t + self.shift <= t)
+    }
+
+    /// Whether the rest of the reference, from step `j0`, cuts where the run left a different stock: any of its
+    /// in-cut tool tips closer to the box of the run's nominal tool tips over `changed` (its re-simulated
+    /// samples) than `radius` twice across its tool axis and `length` along it (m, the largest tool radius and
+    /// flute length), 1 mm of margin on each. A conservative test: the stock the re-simulated part left may
+    /// differ anywhere its tool went, and a later cut through it would see that.
+    pub fn cuts_again(&self, changed: &[ErrorSample], j0: usize, radius: f64, length: f64) -> bool {
+        let traj = &self.reference.sim.trajectory;
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for x in changed.iter().step_by(4).chain(changed.last()) {
+            let p = traj.nominal_position_at(x.s);
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        }
+        let r = &self.reference.sim.samples;
+        r[j0.min(r.len())..].iter().filter(|x| x.in_cut).any(|x| {
+            let p = traj.nominal_position_at(x.s);
+            let d = p - p.sup(&lo).inf(&hi);
+            let axis = traj.path.orientation(x.s) * Vector3::z();
+            let along = d.dot(&axis);
+            let across = (d - axis * along).norm();
+            across < 2.0 * radius + 1e-3 && along.abs() < length + 1e-3
+        })
     }
 }
 

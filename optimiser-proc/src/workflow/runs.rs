@@ -33,6 +33,8 @@ pub(super) struct RunPlan {
     pub stop_at_mm2: Option<f64>,
     /// Checkpoints to save on the way: (step, id), the state that starts `step`.
     pub save: Vec<(usize, u64)>,
+    /// Stop where the run has rejoined its reference and splice the reference's rest ([`resim::Join`]).
+    pub splice: bool,
 }
 
 /// Where a run was stopped before its end.
@@ -52,6 +54,8 @@ pub(super) struct RunOutput {
     pub steps: usize,
     pub wall_s: f64,
     pub stopped: Option<Stopped>,
+    /// Where it rejoined its reference (commanded abscissa, m), the rest spliced from the reference.
+    pub joined: Option<f64>,
 }
 
 /// A line-search trial: run to its end, or stopped once it could no longer beat its bound.
@@ -116,6 +120,18 @@ impl<T: Transport> Workflow<'_, T> {
             let piece = (steps / PIECES).max(MIN_PIECE);
             ends.extend((first + piece..steps).step_by(piece));
         }
+        // Where the setpoints become the reference's again (shifted in time): from one rejoin window after it,
+        // the run is checked at every piece for having rejoined the reference ([`resim::Join`]).
+        let join = match (shortcuts, &self.reference) {
+            (true, Some(_)) => self.join_point(traj)?,
+            _ => None,
+        };
+        let window = ((resim::REJOIN_WINDOW / dt).ceil() as usize).max(1);
+        if let Some(j) = &join {
+            let piece = (steps / PIECES).max(MIN_PIECE).min(window);
+            ends.extend((j.from.max(first) + window..steps).step_by(piece));
+        }
+        let (radius, length) = self.tool_size();
         ends.retain(|k| *k > first && *k < steps);
         ends.push(steps);
         ends.sort_unstable();
@@ -124,7 +140,7 @@ impl<T: Transport> Workflow<'_, T> {
         // ahead of the robot).
         let ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
         let t0 = Instant::now();
-        let (mut at, mut stopped) = (first, None);
+        let (mut at, mut stopped, mut joined) = (first, None, None);
         for end in ends {
             self.cosim.run_from(
                 at as u64,
@@ -167,6 +183,45 @@ impl<T: Transport> Workflow<'_, T> {
                     break;
                 }
             }
+            if let Some(j) = join
+                .as_ref()
+                .filter(|j| plan.splice && at < steps && at >= j.from.max(first) + window)
+            {
+                let recent = &sink.samples()[at - window..at];
+                let (t_last, s_m) = (recent[window - 1].t, recent[window - 1].s);
+                let j0 = j.splice_from(t_last);
+                let r = &j.reference.sim.samples;
+                // Nothing is measured after the splice when neither run cuts from here and every station is
+                // passed: then only the air records could differ.
+                let cut_remains = recent.iter().any(|x| x.in_cut)
+                    || r[j0.min(r.len())..].iter().any(|x| x.in_cut)
+                    || s_m <= self.last_station();
+                let tolerance = if cut_remains {
+                    resim::REJOIN_TOLERANCE
+                } else {
+                    resim::AIR_TOLERANCE
+                };
+                // A later cut is spliced only without a time shift: the spindle angle is Ω·t, so a shifted
+                // reference meets the stock with its teeth at other angles than the run would.
+                if !(cut_remains && j.shift != 0.0)
+                    && j.rejoined(recent, tolerance)
+                    && !(cut_remains
+                        && j.cuts_again(&sink.samples()[first..at], j0, radius, length))
+                {
+                    let r = &j.reference.sim;
+                    sink.splice(&r.samples, &r.files, j0, j.shift)
+                        .map_err(resim::copy_err)?;
+                    tracing::debug!(
+                        step = at,
+                        s_m,
+                        j0,
+                        shift = j.shift,
+                        "rejoined the reference"
+                    );
+                    joined = Some(s_m);
+                    break;
+                }
+            }
         }
         let wall_s = t0.elapsed().as_secs_f64();
         let (samples, files) = sink.finish().map_err(io)?;
@@ -182,21 +237,50 @@ impl<T: Transport> Workflow<'_, T> {
             steps,
             wall_s,
             stopped,
+            joined,
         })
     }
 
+    /// The abscissa of the last station of Eq. 7 (m): the end of the last section's stations, of the common
+    /// station range, else −∞ (the stations are then the run's own cutting interval).
+    fn last_station(&self) -> f64 {
+        match &self.sections {
+            Some(secs) if !secs.is_empty() => secs
+                .iter()
+                .map(|c| c.stations.unwrap_or(c.run).1)
+                .fold(f64::NEG_INFINITY, f64::max),
+            _ => self.station_range.map_or(f64::NEG_INFINITY, |r| r.1),
+        }
+    }
+
+    /// The largest radius and flute length of the job's tools (m).
+    fn tool_size(&self) -> (f64, f64) {
+        let t = &self.job.tool;
+        let (r, l) = self
+            .job
+            .tools
+            .iter()
+            .fold((t.diameter_mm / 2.0, t.flute_length_mm), |(r, l), e| {
+                (r.max(e.diameter_mm / 2.0), l.max(e.flute_length_mm))
+            });
+        (r * 1e-3, l * 1e-3)
+    }
+
     /// Co-simulate `traj` as iteration `iteration` of `stage`, stopped as soon as it can no longer end with an
-    /// accumulated error below `bound_mm2` (module doc). A stopped run is logged with the figures of its part.
+    /// accumulated error below `bound_mm2` (module doc), and where it rejoins the reference if `splice`. A
+    /// stopped run is logged with the figures of its part.
     pub fn trial(
         &mut self,
         traj: &Trajectory,
         stage: Stage,
         iteration: usize,
         bound_mm2: f64,
+        splice: bool,
     ) -> Result<Trial, StageError> {
         let plan = RunPlan {
             stop_at_mm2: Some(bound_mm2),
             save: Vec::new(),
+            splice,
         };
         let run = self.run_once(traj, &plan)?;
         let Some(stop) = run.stopped else {
@@ -216,6 +300,7 @@ impl<T: Transport> Workflow<'_, T> {
             share_below_threshold: below as f64 / passed.len().max(1) as f64,
             wall_s: run.wall_s,
             stopped_at_mm: Some(stop.s_m * 1e3),
+            joined_at_mm: None,
         };
         (self.on_run)(&log);
         self.summary.runs.push(log);

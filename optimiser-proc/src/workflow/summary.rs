@@ -35,6 +35,10 @@ pub struct RunLog {
     /// threshold those of the part run. Absent for a run to its end.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stopped_at_mm: Option<f64>,
+    /// A run that rejoined its reference (`workflow::resim::Join`): the commanded abscissa where it did (mm);
+    /// the rest of its records are the reference's, shifted in time. Absent for a run simulated to its end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joined_at_mm: Option<f64>,
     /// Wall time of the co-simulation (s): written to `timings.json`, not to `summary.json` (which stays
     /// byte-identical across reruns).
     #[serde(skip)]
