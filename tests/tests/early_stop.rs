@@ -3,7 +3,8 @@
 //! accumulated error stops before the end, its samples are bit for bit the first steps of the whole run, and the
 //! error it reports (the stations passed) lies between the bound and the whole run's accumulated error; against
 //! twice that error it runs to its end, in pieces, and gives the whole run's samples and metrics exactly. With
-//! `--full-runs` (`checkpoints = false`) it never stops.
+//! `--full-runs` (`checkpoints = false`) it runs to its end and is rejected with its samples up to the same
+//! stop.
 
 use cosim_tests::*;
 use job::Stage;
@@ -20,17 +21,22 @@ fn a_stopped_trial_is_a_prefix_of_the_whole_run_and_bounds_its_error() {
         let initial = wf.initial(&traj).unwrap();
         let a = initial.metrics.accumulated_error_mm2;
         let stopped = wf
-            .trial(&traj, Stage::Compensated, 1, 0.5 * a, false)
+            .trial(&traj, Stage::Compensated, 1, Some(0.5 * a), false)
             .unwrap();
         let done = wf
-            .trial(&traj, Stage::Compensated, 2, 2.0 * a, false)
+            .trial(&traj, Stage::Compensated, 2, Some(2.0 * a), false)
             .unwrap();
         wf.params.checkpoints = false;
         let full_runs = wf
-            .trial(&traj, Stage::Compensated, 3, 0.5 * a, false)
+            .trial(&traj, Stage::Compensated, 3, Some(0.5 * a), false)
             .unwrap();
         let logs = wf.summary.runs.clone();
-        (initial, (stopped, logs[1].clone()), done, full_runs)
+        (
+            initial,
+            (stopped, logs[1].clone()),
+            done,
+            (full_runs, logs[3].clone()),
+        )
     };
     set.finish().unwrap();
     let a = initial.metrics.accumulated_error_mm2;
@@ -69,8 +75,12 @@ fn a_stopped_trial_is_a_prefix_of_the_whole_run_and_bounds_its_error() {
     );
     assert_eq!(done.metrics, initial.metrics);
 
-    let Trial::Done(full) = full_runs else {
-        panic!("--full-runs stopped a trial");
+    // With --full-runs the trial runs to its end (logged with the whole run's metrics) and is rejected with its
+    // samples up to the same stop: the ILC identifies the same model in both modes.
+    let (Trial::Stopped { samples: full, .. }, full_log) = full_runs else {
+        panic!("--full-runs accepted a trial no better than its bound");
     };
-    assert_eq!(full.metrics, initial.metrics);
+    assert!(full == samples, "the same stop with --full-runs");
+    assert_eq!(full_log.stopped_at_mm, None);
+    assert_eq!(full_log.accumulated_error_mm2, a);
 }

@@ -126,7 +126,7 @@ impl<T: Transport> Workflow<'_, T> {
                 &step,
                 stage,
                 !from_model,
-                // (The identification takes the whole of every run's signals: no splice.)
+                // (The identification takes the whole of every run's signals: no shortcut.)
                 false,
                 &mut sims,
                 budget,
@@ -155,9 +155,9 @@ impl<T: Transport> Workflow<'_, T> {
     /// The line search of an ILC iteration: δ = `base` + α·`step` from `best`'s trajectory at α = 1, ½, ¼ (only
     /// α = 1 when `once`), each co-simulated as iteration `sims` + 1 of `stage` (its CSV kept) and passed to
     /// `tried` (its trajectory and samples), until one lowers `best`'s accumulated error or `sims` reaches
-    /// `budget`. That run, or `None`. A trial stops as soon as the stations it has passed already hold
-    /// `best`'s accumulated error ([`super::runs`]): the same decision as its whole run; with `splice` it also
-    /// stops where it has rejoined the reference ([`super::resim::Join`]).
+    /// `budget`. That run, or `None`. With `shortcut` (when nothing but the metrics of a trial is used) a trial
+    /// stops as soon as the stations it has passed already hold `best`'s accumulated error ([`super::runs`]: the
+    /// same decision as its whole run), or where it has rejoined the reference ([`super::resim::Join`]).
     #[allow(clippy::too_many_arguments)]
     fn line_search(
         &mut self,
@@ -166,7 +166,7 @@ impl<T: Transport> Workflow<'_, T> {
         step: &[Vector3<f64>],
         stage: Stage,
         once: bool,
-        splice: bool,
+        shortcut: bool,
         sims: &mut usize,
         budget: usize,
         mut tried: impl FnMut(&trajectory::Trajectory, &[ErrorSample]),
@@ -180,7 +180,8 @@ impl<T: Transport> Workflow<'_, T> {
             ilc::apply(&mut traj, base, step, alpha)?;
             *sims += 1;
             let name = format!("run_{}_{:02}.csv", stage.name(), *sims);
-            match self.trial(&traj, stage, *sims, before, splice)? {
+            let bound = shortcut.then_some(before);
+            match self.trial(&traj, stage, *sims, bound, shortcut)? {
                 Trial::Done(sim) => {
                     self.keep_run(&sim.files, &name)?;
                     tried(&traj, &sim.samples);

@@ -8,11 +8,14 @@
 //!   passed reaches the error it must beat ([`RunPlan::stop_at_mm2`],
 //!   [`crate::sections::accumulated_lower_bound`]): whatever its remaining steps, it would be rejected. The
 //!   decision is the one the whole run gives, exactly; what is lost is the rest of its records (its run CSV
-//!   ends there) and, for the ILC, the rest of its signals for the identification.
+//!   ends there). So only trials of which nothing but the metrics is used stop: those of the feedrate stage's
+//!   re-compensation, not the compensation stage's ILC trials (its identification takes every run whole);
+//! - splice the rest of the reference where the run has rejoined it ([`resim::Join`]).
 //!
 //! `--full-runs` turns both the checkpoints and the stops off.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 use ipc_types::Transport;
@@ -42,8 +45,55 @@ pub(super) struct RunPlan {
 pub(super) struct Stopped {
     /// The accumulated error over the stations passed (mm²), ≥ the bound.
     pub lower_bound_mm2: f64,
-    /// Commanded abscissa of the last step run (m).
+    /// The stop: the first step of the stop grid ([`StopScan`]) before which the stations hold the bound.
+    pub step: usize,
+    /// Commanded abscissa of the step before it (m).
     pub s_m: f64,
+}
+
+/// The stop test of a trial, at fixed steps — multiples of `grid`, whichever step the run started from — so
+/// that where a trial stops does not depend on the checkpoint it started from nor on `--full-runs` (where it is
+/// found after the whole run).
+pub(super) struct StopScan {
+    grid: usize,
+    next: usize,
+    steps: usize,
+}
+
+impl StopScan {
+    /// The stop grid of a run of `steps` steps: about [`PIECES`] pieces of at least [`MIN_PIECE`] steps.
+    pub fn new(steps: usize) -> Self {
+        let grid = (steps / PIECES).max(MIN_PIECE);
+        Self {
+            grid,
+            next: grid,
+            steps,
+        }
+    }
+
+    /// The first grid step not checked yet, up to the end of `samples` (the run's first steps), before which
+    /// the stations hold `bound` (mm², [`crate::sections::accumulated_lower_bound`]).
+    pub fn scan(
+        &mut self,
+        samples: &[ErrorSample],
+        bound: f64,
+        params: &crate::metrics::MetricsParams,
+        sections: Option<&[crate::sections::CutSection]>,
+    ) -> Option<Stopped> {
+        while self.next <= samples.len() && self.next < self.steps {
+            let k = self.next;
+            self.next += self.grid;
+            let lb = crate::sections::accumulated_lower_bound(&samples[..k], params, sections);
+            if lb >= bound {
+                return Some(Stopped {
+                    lower_bound_mm2: lb,
+                    step: k,
+                    s_m: samples[k - 1].s,
+                });
+            }
+        }
+        None
+    }
 }
 
 /// What a co-simulation produced: its error samples, its files, its number of steps, its wall time (s) and
@@ -62,10 +112,11 @@ pub(super) struct RunOutput {
 pub enum Trial {
     /// Run to its end, with its metrics.
     Done(Box<Simulated>),
-    /// Stopped: the samples and files of the part run.
+    /// Stopped (or, with `--full-runs`, run to its end and found no better where it would have stopped): its
+    /// samples up to the stop and its files.
     Stopped {
         samples: Vec<ErrorSample>,
-        files: RunFiles,
+        files: Arc<RunFiles>,
     },
 }
 
@@ -116,9 +167,9 @@ impl<T: Transport> Workflow<'_, T> {
         };
         let stop_at = plan.stop_at_mm2.filter(|_| shortcuts);
         let mut ends: Vec<usize> = save.iter().map(|(k, _)| *k).collect();
+        let mut scan = StopScan::new(steps);
         if stop_at.is_some() {
-            let piece = (steps / PIECES).max(MIN_PIECE);
-            ends.extend((first + piece..steps).step_by(piece));
+            ends.extend((scan.grid..steps).step_by(scan.grid));
         }
         // Where the setpoints become the reference's again (shifted in time): from one rejoin window after it,
         // the run is checked at every piece for having rejoined the reference ([`resim::Join`]).
@@ -161,25 +212,16 @@ impl<T: Transport> Workflow<'_, T> {
             for (_, id) in save.iter().filter(|(k, _)| *k == at) {
                 self.cosim.save(*id)?;
             }
-            if let (Some(bound), true) = (stop_at, at < steps) {
-                let lb = crate::sections::accumulated_lower_bound(
-                    sink.samples(),
-                    &self.params.metrics,
-                    self.sections.as_deref(),
-                );
-                if lb >= bound {
-                    let s_m = sink.samples().last().map_or(0.0, |r| r.s);
+            if let Some(bound) = stop_at {
+                let sections = self.sections.as_deref();
+                if let Some(st) = scan.scan(sink.samples(), bound, &self.params.metrics, sections) {
                     tracing::debug!(
-                        step = at,
-                        s_m,
-                        lb,
+                        step = st.step,
+                        s_m = st.s_m,
                         bound,
-                        "stopped: the run can no longer beat the bound"
+                        "stopped: no better than the bound"
                     );
-                    stopped = Some(Stopped {
-                        lower_bound_mm2: lb,
-                        s_m,
-                    });
+                    stopped = Some(st);
                     break;
                 }
             }
@@ -267,26 +309,40 @@ impl<T: Transport> Workflow<'_, T> {
     }
 
     /// Co-simulate `traj` as iteration `iteration` of `stage`, stopped as soon as it can no longer end with an
-    /// accumulated error below `bound_mm2` (module doc), and where it rejoins the reference if `splice`. A
-    /// stopped run is logged with the figures of its part.
+    /// accumulated error below `bound_mm2` when given (module doc), and where it rejoins the reference if
+    /// `splice`. A stopped run is logged with the figures of its part.
     pub fn trial(
         &mut self,
         traj: &Trajectory,
         stage: Stage,
         iteration: usize,
-        bound_mm2: f64,
+        bound_mm2: Option<f64>,
         splice: bool,
     ) -> Result<Trial, StageError> {
         let plan = RunPlan {
-            stop_at_mm2: Some(bound_mm2),
+            stop_at_mm2: bound_mm2,
             save: Vec::new(),
             splice,
         };
         let run = self.run_once(traj, &plan)?;
         let Some(stop) = run.stopped else {
-            return Ok(Trial::Done(Box::new(
-                self.evaluate(traj, run, stage, iteration)?,
-            )));
+            let steps = run.steps;
+            let sim = self.evaluate(traj, run, stage, iteration)?;
+            let Some(bound) = bound_mm2 else {
+                return Ok(Trial::Done(Box::new(sim)));
+            };
+            // A whole run (`--full-runs`, or one that never reached its bound): where it would have stopped.
+            let m = &self.params.metrics;
+            let sections = self.sections.as_deref();
+            return Ok(
+                match StopScan::new(steps).scan(&sim.samples, bound, m, sections) {
+                    Some(st) => Trial::Stopped {
+                        samples: sim.samples[..st.step].to_vec(),
+                        files: sim.files,
+                    },
+                    None => Trial::Done(Box::new(sim)),
+                },
+            );
         };
         let m = &self.params.metrics;
         let passed = crate::sections::passed_stations(&run.samples, m, self.sections.as_deref());
@@ -305,9 +361,11 @@ impl<T: Transport> Workflow<'_, T> {
         (self.on_run)(&log);
         self.summary.runs.push(log);
         self.summary.co_simulations += 1;
+        let mut samples = run.samples;
+        samples.truncate(stop.step);
         Ok(Trial::Stopped {
-            samples: run.samples,
-            files: run.files,
+            samples,
+            files: Arc::new(run.files),
         })
     }
 }
