@@ -36,6 +36,12 @@ pub enum Command {
         /// the TX200 shoulder height). Malformed or physically impossible file → exit 2 naming the entry.
         #[arg(long, value_name = "PATH")]
         model_file: Option<PathBuf>,
+        /// Coupling with the cutter: `strong` (default, the paper's strong explicit scheme: step n → n+1
+        /// under the milling force of step n) or `jacobi` (step n → n+1 under the force of step n − 1, so that
+        /// the robot integrates step n + 1 while the cutter computes the force of step n: one more step of
+        /// delay on the force, about 1.3× faster on two cores; see BENCHMARKS.md for its difference).
+        #[arg(long, value_enum, default_value = "strong")]
+        coupling: robot_proc::node::Coupling,
     },
     /// Run on its own: setpoints CSV (and optional forces CSV) in, TCP-state CSV out.
     Standalone(StandaloneArgs),

@@ -30,7 +30,8 @@ fn main() -> ExitCode {
             peer,
             model,
             model_file,
-        } => run(&peer, model, model_file.as_deref()),
+            coupling,
+        } => run(&peer, model, model_file.as_deref(), coupling),
         Command::Standalone(args) => standalone(&args),
         Command::Analyse(args) => analyse_cli::analyse(&args),
         Command::Identify(args) => identify_cli::run(&args),
@@ -51,7 +52,12 @@ fn model_choice(cli: Option<RobotModel>, job: &Job) -> RobotModel {
 
 /// `robot-proc run`: load the job, build the model, check the job (reach along the path), then serve the
 /// co-simulation with the check's report, or refuse the job (exit 2) naming the failed check.
-fn run(peer: &PeerArgs, model: Option<RobotModel>, model_file: Option<&Path>) -> i32 {
+fn run(
+    peer: &PeerArgs,
+    model: Option<RobotModel>,
+    model_file: Option<&Path>,
+    coupling: robot_proc::node::Coupling,
+) -> i32 {
     let cfg = match peer.config(Role::Robot) {
         Ok(c) => c,
         Err(code) => return code,
@@ -106,6 +112,7 @@ fn run(peer: &PeerArgs, model: Option<RobotModel>, model_file: Option<&Path>) ->
     let mut node = RobotLoop::with_check(robot, checked);
     node.gravity_sag = sag.map(|s| [s.min, s.max, s.drift]);
     node.tool_lengths = ToolLengths::from_job(&job);
+    node.coupling = coupling;
     serve_peer(Role::Robot, &cfg, &mut node, |_| exit_code::OK)
 }
 

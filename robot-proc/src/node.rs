@@ -78,18 +78,34 @@ pub struct RobotLoop {
     pub tool_lengths: ToolLengths,
     /// Where the last run left the robot (what a run with `reset` = 0 continues from).
     resume: Option<Resume>,
+    /// How the robot's steps follow the cutter's forces.
+    pub coupling: Coupling,
     /// Saved states by checkpoint id ([`ipc_types::ControlKind::Save`]).
     checkpoints: std::collections::BTreeMap<u64, (Box<dyn RobotSimulator>, Option<Resume>)>,
 }
 
-/// What continuing a run needs besides the model's own state: the last TCP sample and tool offset, the last
-/// milling force (applied over the first step of the continued run, as in an unbroken run) and the step it
-/// ended at.
+/// How the robot's steps follow the cutter's milling forces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Coupling {
+    /// Strong explicit coupling (the paper's): step n → n+1 under the force of step n, computed by the cutter
+    /// from the TCP pose of step n; robot and cutter take turns.
+    #[default]
+    Strong,
+    /// Jacobi coupling: step n → n+1 under the force of step n − 1, so the robot integrates step n + 1 while
+    /// the cutter computes the force of step n (both at once, on two cores); the force acts one step later.
+    Jacobi,
+}
+
+/// What continuing a run needs besides the model's own state: the last TCP sample and tool offset, the
+/// milling force applied over the first step of the continued run (the last one; with the Jacobi coupling the
+/// one before it, and the last one is `next_force`, applied over the second step), as in an unbroken run, and
+/// the step it ended at.
 #[derive(Debug, Clone, Copy)]
 struct Resume {
     sample: TcpSample,
     dz: f64,
     force: MillingForce,
+    next_force: Option<MillingForce>,
     dt: f64,
     next_step: u64,
 }
@@ -109,6 +125,7 @@ impl RobotLoop {
             gravity_sag: None,
             tool_lengths: ToolLengths::default(),
             resume: None,
+            coupling: Coupling::Strong,
             checkpoints: Default::default(),
         }
     }
@@ -153,8 +170,11 @@ impl StepLoop for RobotLoop {
             return Ok(0);
         }
         let sp = ep.recv_setpoint(k0)?;
+        // Jacobi: the force applied over the next step (of the step before the current one).
+        let mut lagged = MillingForce::default();
         let (mut sample, mut dz) = match (start.reset, self.resume.take()) {
             (0, Some(r)) if r.next_step == k0 && r.dt == dt => {
+                lagged = r.next_force.unwrap_or(r.force);
                 self.advance(&sp, &r.force, &r.sample, r.dz, dt, k0)?
             }
             (0, r) => {
@@ -187,8 +207,9 @@ impl StepLoop for RobotLoop {
             sp.machine,
         ));
         ep.send_step(&msg, Role::Cutter, k0, steps == 1)?;
+        let jacobi = self.coupling == Coupling::Jacobi;
         for n in k0..last {
-            let f = ep.recv_force(n)?;
+            let f = if jacobi { lagged } else { ep.recv_force(n)? };
             let sp = ep.recv_setpoint(n + 1)?;
             (sample, dz) = self.advance(&sp, &f, &sample, dz, dt, n + 1)?;
             let msg = Message::Tcp(tcp_state(
@@ -197,15 +218,31 @@ impl StepLoop for RobotLoop {
                 sp.machine,
             ));
             ep.send_step(&msg, Role::Cutter, n + 1, n + 1 == last)?;
+            if jacobi {
+                lagged = ep.recv_force(n)?;
+            }
         }
-        // The last force closes the lock-step of this run; a continued run applies it over its first step.
+        // The last force closes the lock-step of this run; a continued run applies it over its first step
+        // (Jacobi: over its second, after the one before it).
         let force = ep.recv_force(last)?;
-        self.resume = Some(Resume {
-            sample,
-            dz,
-            force,
-            dt,
-            next_step: last + 1,
+        self.resume = Some(if jacobi {
+            Resume {
+                sample,
+                dz,
+                force: lagged,
+                next_force: Some(force),
+                dt,
+                next_step: last + 1,
+            }
+        } else {
+            Resume {
+                sample,
+                dz,
+                force,
+                next_force: None,
+                dt,
+                next_step: last + 1,
+            }
         });
         tracing::debug!(
             steps,

@@ -185,6 +185,21 @@ impl InprocSet {
     /// Start the set for the job file with the named robot model ("rigid", "flexible", or
     /// "flexible:<model file>" relative to the repository root) and cutting engine.
     pub fn start(job_path: &Path, robot_model: &str, cutter_engine: &str) -> Result<Self> {
+        Self::start_with(
+            job_path,
+            robot_model,
+            cutter_engine,
+            robot_proc::node::Coupling::Strong,
+        )
+    }
+
+    /// [`Self::start`] with the robot's coupling to the cutter.
+    pub fn start_with(
+        job_path: &Path,
+        robot_model: &str,
+        cutter_engine: &str,
+        coupling: robot_proc::node::Coupling,
+    ) -> Result<Self> {
         let (job, src) = Job::load(job_path)?;
         let (trajectory, _) = optimiser_proc::workflow::prepare_trajectory(&job, &src)?;
         let robot = match robot_model.split_once(':') {
@@ -206,6 +221,7 @@ impl InprocSet {
             let mut ep = Endpoint::new(r, wait);
             let mut node = robot_proc::node::RobotLoop::with_check(robot, checked);
             node.tool_lengths = lengths;
+            node.coupling = coupling;
             serve(&mut ep, &mut node).map_err(|e| anyhow!("robot: {e}"))
         });
         let cutter = std::thread::spawn(move || {
