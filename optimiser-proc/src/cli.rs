@@ -84,9 +84,11 @@ pub struct RunArgs {
     /// Run CSVs of long runs: keep every step where the tool cuts and every N-th step elsewhere (N ≥ 1).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub record_every: u64,
-    /// Run every co-simulation from the initial state, even where the peers keep checkpoints (by default the
-    /// feedrate stage's evaluations re-simulate from a checkpoint before their first change: the same results,
-    /// fewer steps).
+    /// Run every co-simulation from the initial state to its end. By default a run starts at a checkpoint of a
+    /// reference run before its first changed setpoint (where the peers keep checkpoints), a re-compensation
+    /// trial of the feedrate stage stops once it can no longer beat the run it is tried against, and a run
+    /// stops where it has rejoined its reference, the reference's rest spliced in (within 5 µm where nothing is
+    /// measured any more, 0.1 µm before a later cut): the same stage results, fewer steps.
     #[arg(long)]
     pub full_runs: bool,
     /// Keep the actual TCP states of each stage's run as `tcp_<stage>.csv` (the launcher then cuts each stage's
