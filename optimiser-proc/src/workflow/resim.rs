@@ -138,6 +138,7 @@ impl<T: Transport> Workflow<'_, T> {
             reference: r.clone(),
             shift,
             from,
+            last_cut: r.sim.samples.iter().rposition(|x| x.in_cut),
         }))
     }
 
@@ -188,6 +189,8 @@ pub struct Join {
     pub shift: f64,
     /// First step of the run from which every setpoint is the reference's, shifted.
     pub from: usize,
+    /// The reference's last in-cut step.
+    pub last_cut: Option<usize>,
 }
 
 /// Setpoints closer than this (m, m/s, rad) are the same (the shifted reference is sampled at other times than
@@ -230,8 +233,15 @@ impl Join {
     /// in-cut tool tips closer to the box of the run's nominal tool tips over `changed` (its re-simulated
     /// samples) than `radius` twice across its tool axis and `length` along it (m, the largest tool radius and
     /// flute length), 1 mm of margin on each. A conservative test: the stock the re-simulated part left may
-    /// differ anywhere its tool went, and a later cut through it would see that.
-    pub fn cuts_again(&self, changed: &[ErrorSample], j0: usize, radius: f64, length: f64) -> bool {
+    /// differ anywhere its tool went, and a later cut through it would see that. Gives the last such step of
+    /// the reference.
+    pub fn cuts_again(
+        &self,
+        changed: &[ErrorSample],
+        j0: usize,
+        radius: f64,
+        length: f64,
+    ) -> Option<usize> {
         let traj = &self.reference.sim.trajectory;
         let (mut lo, mut hi) = (
             Vector3::repeat(f64::INFINITY),
@@ -243,14 +253,20 @@ impl Join {
             hi = hi.sup(&p);
         }
         let r = &self.reference.sim.samples;
-        r[j0.min(r.len())..].iter().filter(|x| x.in_cut).any(|x| {
-            let p = traj.nominal_position_at(x.s);
-            let d = p - p.sup(&lo).inf(&hi);
-            let axis = traj.path.orientation(x.s) * Vector3::z();
-            let along = d.dot(&axis);
-            let across = (d - axis * along).norm();
-            across < 2.0 * radius + 1e-3 && along.abs() < length + 1e-3
-        })
+        let j0 = j0.min(r.len());
+        r[j0..]
+            .iter()
+            .rposition(|x| {
+                x.in_cut && {
+                    let p = traj.nominal_position_at(x.s);
+                    let d = p - p.sup(&lo).inf(&hi);
+                    let axis = traj.path.orientation(x.s) * Vector3::z();
+                    let along = d.dot(&axis);
+                    let across = (d - axis * along).norm();
+                    across < 2.0 * radius + 1e-3 && along.abs() < length + 1e-3
+                }
+            })
+            .map(|k| j0 + k)
     }
 }
 

@@ -12,7 +12,7 @@
 //!   re-compensation, not the compensation stage's ILC trials (its identification takes every run whole);
 //! - splice the rest of the reference where the run has rejoined it ([`resim::Join`]).
 //!
-//! `--full-runs` turns both the checkpoints and the stops off.
+//! `--full-runs` turns the checkpoints, the stops and the splices off.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -192,6 +192,8 @@ impl<T: Transport> Workflow<'_, T> {
         let ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
         let t0 = Instant::now();
         let (mut at, mut stopped, mut joined) = (first, None, None);
+        // No splice before this step of the reference: the last of a later cut through the re-simulated part.
+        let mut blocked_until: Option<usize> = None;
         for end in ends {
             self.cosim.run_from(
                 at as u64,
@@ -232,11 +234,10 @@ impl<T: Transport> Workflow<'_, T> {
                 let recent = &sink.samples()[at - window..at];
                 let (t_last, s_m) = (recent[window - 1].t, recent[window - 1].s);
                 let j0 = j.splice_from(t_last);
-                let r = &j.reference.sim.samples;
                 // Nothing is measured after the splice when neither run cuts from here and every station is
                 // passed: then only the air records could differ.
                 let cut_remains = recent.iter().any(|x| x.in_cut)
-                    || r[j0.min(r.len())..].iter().any(|x| x.in_cut)
+                    || j.last_cut.is_some_and(|k| k >= j0)
                     || s_m <= self.last_station();
                 let tolerance = if cut_remains {
                     resim::REJOIN_TOLERANCE
@@ -245,11 +246,14 @@ impl<T: Transport> Workflow<'_, T> {
                 };
                 // A later cut is spliced only without a time shift: the spindle angle is Ω·t, so a shifted
                 // reference meets the stock with its teeth at other angles than the run would.
-                if !(cut_remains && j.shift != 0.0)
-                    && j.rejoined(recent, tolerance)
-                    && !(cut_remains
-                        && j.cuts_again(&sink.samples()[first..at], j0, radius, length))
-                {
+                let blocked = blocked_until.is_some_and(|k| j0 <= k);
+                let candidate =
+                    !blocked && !(cut_remains && j.shift != 0.0) && j.rejoined(recent, tolerance);
+                if candidate && cut_remains {
+                    // (Checked once per later cut through the re-simulated part, not at every piece.)
+                    blocked_until = j.cuts_again(&sink.samples()[first..at], j0, radius, length);
+                }
+                if candidate && blocked_until.is_none_or(|k| j0 > k) {
                     let r = &j.reference.sim;
                     sink.splice(&r.samples, &r.files, j0, j.shift)
                         .map_err(resim::copy_err)?;
