@@ -246,9 +246,9 @@ impl<T: Transport> Workflow<'_, T> {
                 };
                 // A later cut is spliced only without a time shift: the spindle angle is Ω·t, so a shifted
                 // reference meets the stock with its teeth at other angles than the run would.
-                let blocked = blocked_until.is_some_and(|k| j0 <= k);
-                let candidate =
-                    !blocked && !(cut_remains && j.shift != 0.0) && j.rejoined(recent, tolerance);
+                let blocked =
+                    blocked_until.is_some_and(|k| j0 <= k) || (cut_remains && j.shift != 0.0);
+                let candidate = !blocked && j.rejoined(recent, tolerance);
                 if candidate && cut_remains {
                     // (Checked once per later cut through the re-simulated part, not at every piece.)
                     blocked_until = j.cuts_again(&sink.samples()[first..at], j0, radius, length);
