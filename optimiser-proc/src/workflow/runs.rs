@@ -173,7 +173,7 @@ impl<T: Transport> Workflow<'_, T> {
         }
         // Where the setpoints become the reference's again (shifted in time): from one rejoin window after it,
         // the run is checked at every piece for having rejoined the reference ([`resim::Join`]).
-        let join = match (shortcuts, &self.reference) {
+        let join = match (shortcuts && plan.splice, &self.reference) {
             (true, Some(_)) => self.join_point(traj)?,
             _ => None,
         };
@@ -229,7 +229,7 @@ impl<T: Transport> Workflow<'_, T> {
             }
             if let Some(j) = join
                 .as_ref()
-                .filter(|j| plan.splice && at < steps && at >= j.from.max(first) + window)
+                .filter(|j| at < steps && at >= j.from.max(first) + window)
             {
                 let recent = &sink.samples()[at - window..at];
                 let (t_last, s_m) = (recent[window - 1].t, recent[window - 1].s);
