@@ -2,13 +2,14 @@
 //! in, force CSV out). Both check the job first ([`cutter_proc::checks`]); exit codes as in
 //! [`ipc_types::process::EXIT_CODES_HELP`].
 
+use std::io::Write;
 use std::path::Path;
 
 use cutter_proc::checks::check_job;
 use cutter_proc::dexel::stl::StlFrame;
-use cutter_proc::node::{run_standalone, CutterLoop};
+use cutter_proc::node::{run_standalone_each, CutterLoop};
 use cutter_proc::setup::engine_from_job;
-use ipc_types::process::{read_text, refuse_peer, serve_peer};
+use ipc_types::process::{refuse_peer, serve_peer};
 use ipc_types::{exit_code, Role};
 use job::peer::PeerArgs;
 use job::{Engine, Job};
@@ -74,32 +75,45 @@ pub fn standalone(
     if let Err(e) = check_job(&job, &src) {
         return fail(None, exit_code::BAD_INPUT, &e);
     }
-    let text = match read_text(poses) {
-        Ok(t) => t,
+    // The poses read and the forces written row by row: a long run's TCP file is gigabytes.
+    let name = poses.display().to_string();
+    let reader = match std::fs::File::open(poses) {
+        Ok(f) => std::io::BufReader::with_capacity(1 << 16, f),
         Err(e) => {
-            eprintln!("cutter-proc: error: {e}");
+            eprintln!("cutter-proc: error: cannot read {name}: {e}");
             return exit_code::BAD_INPUT;
         }
     };
-    let states = match ipc_types::csv::read_tcp(&poses.display().to_string(), &text) {
-        Ok(s) => s,
+    let rows = match ipc_types::csv::tcp_rows(&name, reader) {
+        Ok(r) => r,
         Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
     };
     let mut eng = match engine_from_job(&job, engine_choice(&job, engine)) {
         Ok(m) => m,
         Err(e) => return fail(None, exit_code::BAD_INPUT, &e),
     };
-    let forces = match run_standalone(eng.as_mut(), &states, job.dt()) {
+    let file = match std::fs::File::create(out) {
         Ok(f) => f,
-        Err(e) => return fail(None, exit_code::RUN_FAILED, &e),
+        Err(e) => {
+            eprintln!("cutter-proc: error: cannot write {}: {e}", out.display());
+            return exit_code::RUN_FAILED;
+        }
     };
-    let mut text = String::from(ipc_types::csv::FORCE_COLUMNS);
-    text.push('\n');
-    for f in &forces {
-        text.push_str(&ipc_types::csv::force_row(f));
-        text.push('\n');
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, file);
+    let mut write_err = writeln!(w, "{}", ipc_types::csv::FORCE_COLUMNS).err();
+    let mut read_err = None;
+    let states = rows.map_while(|r| r.map_err(|e| read_err = Some(e)).ok());
+    let run = run_standalone_each(eng.as_mut(), states, job.dt(), |f| {
+        write_err = writeln!(w, "{}", ipc_types::csv::force_row(f)).err();
+        write_err.is_none()
+    });
+    if let Some(e) = read_err {
+        return fail(None, exit_code::BAD_INPUT, &e);
     }
-    if let Err(e) = std::fs::write(out, text) {
+    if let Err(e) = run {
+        return fail(None, exit_code::RUN_FAILED, &e);
+    }
+    if let Some(e) = write_err.or_else(|| w.flush().err()) {
         eprintln!("cutter-proc: error: cannot write {}: {e}", out.display());
         return exit_code::RUN_FAILED;
     }

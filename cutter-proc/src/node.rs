@@ -143,22 +143,39 @@ pub fn run_standalone(
     poses: &[TcpState],
     dt: f64,
 ) -> Result<Vec<MillingForce>, NodeError> {
-    engine.reset(dt);
-    let forces = poses
-        .iter()
-        .map(|p| {
-            let step = p.header.step;
-            let r = engine
-                .step(&tool_state(p))
-                .map_err(|source| NodeError::Engine { step, source })?;
-            Ok(milling_force(
-                Header::new(Role::Cutter, 0, step, p.header.time),
-                &r,
-            ))
-        })
-        .collect::<Result<Vec<_>, NodeError>>()?;
-    warn_diagnostics(engine, &EngineDiagnostics::default(), poses.len() as u64);
+    let mut forces = Vec::with_capacity(poses.len());
+    run_standalone_each(engine, poses.iter().copied(), dt, |f| {
+        forces.push(*f);
+        true
+    })?;
     Ok(forces)
+}
+
+/// [`run_standalone`] over a stream of tool states, each force passed to `sink` as it is computed (a long
+/// run's poses are gigabytes: nothing is held); `sink` returns false to stop. Gives the number of steps run.
+pub fn run_standalone_each(
+    engine: &mut dyn CutterEngine,
+    poses: impl Iterator<Item = TcpState>,
+    dt: f64,
+    mut sink: impl FnMut(&MillingForce) -> bool,
+) -> Result<u64, NodeError> {
+    engine.reset(dt);
+    let mut n = 0u64;
+    for p in poses {
+        let step = p.header.step;
+        let r = engine
+            .step(&tool_state(&p))
+            .map_err(|source| NodeError::Engine { step, source })?;
+        n += 1;
+        if !sink(&milling_force(
+            Header::new(Role::Cutter, 0, step, p.header.time),
+            &r,
+        )) {
+            break;
+        }
+    }
+    warn_diagnostics(engine, &EngineDiagnostics::default(), n);
+    Ok(n)
 }
 
 /// Log each diagnostic counter of `engine` that grew since `before` over a run of `steps` steps: situations

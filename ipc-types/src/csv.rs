@@ -118,64 +118,89 @@ fn csv_error(file: &str, line: usize, message: String) -> CsvError {
     }
 }
 
-/// Read the numeric rows of a CSV file whose header line is one of `accepted` (the current header first, then
-/// those of earlier file formats with the same values), each with whether it has the machine columns. Gives
-/// whether the machine columns are there, and the rows (line, step, values).
+/// The columns of a CSV file whose header line is one of `accepted` (the current header first, then those of
+/// earlier file formats with the same values, each with whether it has the machine columns): the matched
+/// columns and whether the machine columns are there.
+fn header<'a>(
+    file: &str,
+    head: Option<&str>,
+    accepted: &[(&'a str, bool)],
+) -> Result<(&'a str, bool), CsvError> {
+    let Some(head) = head else {
+        return Err(csv_error(file, 1, "empty file".into()));
+    };
+    if let Some(&(columns, with_machine)) = accepted.iter().find(|(c, _)| head.trim() == *c) {
+        return Ok((columns, with_machine));
+    }
+    let older: Vec<String> = accepted[1..]
+        .iter()
+        .map(|(c, _)| format!("{c:?}"))
+        .collect();
+    let or = match older.is_empty() {
+        true => String::new(),
+        false => format!(" (or, from an earlier version, {})", older.join(" or ")),
+    };
+    Err(csv_error(
+        file,
+        1,
+        format!(
+            "expected header {:?}{or}, found {:?}",
+            accepted[0].0,
+            head.trim()
+        ),
+    ))
+}
+
+/// One numeric row `l` (line number `line`) of a file with `columns`: its step and values; `None` for a blank
+/// line.
+fn row(
+    file: &str,
+    columns: &str,
+    line: usize,
+    l: &str,
+) -> Result<Option<(u64, Vec<f64>)>, CsvError> {
+    let err = |message: String| csv_error(file, line, message);
+    if l.trim().is_empty() {
+        return Ok(None);
+    }
+    let n = columns.split(',').count();
+    let fields: Vec<&str> = l.split(',').map(str::trim).collect();
+    if fields.len() != n {
+        return Err(err(format!("{} fields, expected {n}", fields.len())));
+    }
+    let step: u64 = fields[0]
+        .parse()
+        .map_err(|_| err(format!("step {:?} is not an integer", fields[0])))?;
+    let mut vals = Vec::with_capacity(n - 1);
+    for (k, f) in fields[1..].iter().enumerate() {
+        let v: f64 = f.parse().map_err(|_| {
+            let col = columns.split(',').nth(k + 1).unwrap_or("?");
+            err(format!("column {col}: {f:?} is not a number"))
+        })?;
+        if !v.is_finite() {
+            let col = columns.split(',').nth(k + 1).unwrap_or("?");
+            return Err(err(format!("column {col}: {f} is not finite")));
+        }
+        vals.push(v);
+    }
+    Ok(Some((step, vals)))
+}
+
+/// Read the numeric rows of a CSV file whose header line is one of `accepted` ([`header`]). Gives whether the
+/// machine columns are there, and the rows (line, step, values).
 #[allow(clippy::type_complexity)]
 fn rows(
     file: &str,
     text: &str,
     accepted: &[(&str, bool)],
 ) -> Result<(bool, Vec<(usize, u64, Vec<f64>)>), CsvError> {
-    let err = |line: usize, message: String| csv_error(file, line, message);
     let mut lines = text.lines().enumerate();
-    let Some((_, head)) = lines.next() else {
-        return Err(err(1, "empty file".into()));
-    };
-    let Some(&(columns, with_machine)) = accepted.iter().find(|(c, _)| head.trim() == *c) else {
-        let older: Vec<String> = accepted[1..]
-            .iter()
-            .map(|(c, _)| format!("{c:?}"))
-            .collect();
-        let or = match older.is_empty() {
-            true => String::new(),
-            false => format!(" (or, from an earlier version, {})", older.join(" or ")),
-        };
-        return Err(err(
-            1,
-            format!(
-                "expected header {:?}{or}, found {:?}",
-                accepted[0].0,
-                head.trim()
-            ),
-        ));
-    };
-    let n = columns.split(',').count();
+    let (columns, with_machine) = header(file, lines.next().map(|(_, h)| h), accepted)?;
     let mut out = Vec::new();
     for (i, l) in lines {
-        if l.trim().is_empty() {
-            continue;
+        if let Some((step, vals)) = row(file, columns, i + 1, l)? {
+            out.push((i + 1, step, vals));
         }
-        let fields: Vec<&str> = l.split(',').map(str::trim).collect();
-        if fields.len() != n {
-            return Err(err(i + 1, format!("{} fields, expected {n}", fields.len())));
-        }
-        let step: u64 = fields[0]
-            .parse()
-            .map_err(|_| err(i + 1, format!("step {:?} is not an integer", fields[0])))?;
-        let mut vals = Vec::with_capacity(n - 1);
-        for (k, f) in fields[1..].iter().enumerate() {
-            let v: f64 = f.parse().map_err(|_| {
-                let col = columns.split(',').nth(k + 1).unwrap_or("?");
-                err(i + 1, format!("column {col}: {f:?} is not a number"))
-            })?;
-            if !v.is_finite() {
-                let col = columns.split(',').nth(k + 1).unwrap_or("?");
-                return Err(err(i + 1, format!("column {col}: {f} is not finite")));
-            }
-            vals.push(v);
-        }
-        out.push((i + 1, step, vals));
     }
     Ok((with_machine, out))
 }
@@ -260,27 +285,62 @@ pub fn read_setpoints(file: &str, text: &str) -> Result<Vec<Setpoint>, CsvError>
 
 /// Parse a TCP-state file ([`TCP_COLUMNS`], or [`LEGACY_TCP_COLUMNS`]: the job's tool and spindle).
 pub fn read_tcp(file: &str, text: &str) -> Result<Vec<TcpState>, CsvError> {
-    let (with_machine, r) = rows(
-        file,
-        text,
-        &[
-            (TCP_COLUMNS, true),
-            (UNITLESS_TCP_COLUMNS, true),
-            (LEGACY_TCP_COLUMNS, false),
-        ],
-    )?;
+    let (with_machine, r) = rows(file, text, TCP_HEADERS)?;
     r.into_iter()
-        .map(|(line, step, v)| {
-            Ok(TcpState {
-                header: Header::new(Role::Robot, 0, step, v[0]),
-                position: a3(&v[1..]),
-                orientation: [v[4], v[5], v[6], v[7]],
-                linear_velocity: a3(&v[8..]),
-                angular_velocity: a3(&v[11..]),
-                machine: row_machine(file, with_machine, line, &v)?,
-            })
-        })
+        .map(|(line, step, v)| tcp_of(file, with_machine, line, step, &v))
         .collect()
+}
+
+/// The headers a TCP-state file may have (current first), each with whether it has the machine columns.
+const TCP_HEADERS: &[(&str, bool)] = &[
+    (TCP_COLUMNS, true),
+    (UNITLESS_TCP_COLUMNS, true),
+    (LEGACY_TCP_COLUMNS, false),
+];
+
+fn tcp_of(
+    file: &str,
+    with_machine: bool,
+    line: usize,
+    step: u64,
+    v: &[f64],
+) -> Result<TcpState, CsvError> {
+    Ok(TcpState {
+        header: Header::new(Role::Robot, 0, step, v[0]),
+        position: a3(&v[1..]),
+        orientation: [v[4], v[5], v[6], v[7]],
+        linear_velocity: a3(&v[8..]),
+        angular_velocity: a3(&v[11..]),
+        machine: row_machine(file, with_machine, line, v)?,
+    })
+}
+
+/// A TCP-state file read row by row ([`read_tcp`] without holding the file or its rows: a long run's file
+/// is gigabytes). Read errors of `reader` are reported as parse errors at their line.
+pub fn tcp_rows<R: std::io::BufRead>(
+    file: &str,
+    reader: R,
+) -> Result<impl Iterator<Item = Result<TcpState, CsvError>>, CsvError> {
+    let mut lines = reader.lines().enumerate();
+    let head = match lines.next() {
+        Some((_, Ok(h))) => Some(h),
+        Some((_, Err(e))) => return Err(csv_error(file, 1, e.to_string())),
+        None => None,
+    };
+    let (columns, with_machine) = header(file, head.as_deref(), TCP_HEADERS)?;
+    let file = file.to_string();
+    Ok(lines.filter_map(move |(i, l)| {
+        let line = i + 1;
+        let l = match l {
+            Ok(l) => l,
+            Err(e) => return Some(Err(csv_error(&file, line, e.to_string()))),
+        };
+        match row(&file, columns, line, &l) {
+            Ok(None) => None,
+            Ok(Some((step, v))) => Some(tcp_of(&file, with_machine, line, step, &v)),
+            Err(e) => Some(Err(e)),
+        }
+    }))
 }
 
 /// Parse a milling-force file.
@@ -362,6 +422,34 @@ mod tests {
         };
         let text = format!("{TCP_COLUMNS}\n{}\n", tcp_row(&tcp));
         assert_eq!(read_tcp("tcp.csv", &text).unwrap(), vec![tcp]);
+    }
+
+    #[test]
+    fn tcp_rows_stream_what_read_tcp_reads_and_name_the_bad_line() {
+        let tcp = |k: u64| TcpState {
+            header: Header::new(Role::Robot, 0, k, k as f64 * 1e-4),
+            position: [1.4, -0.2, 1.0 / (k + 3) as f64],
+            orientation: [0.0, 1.0, 0.0, 0.0],
+            machine: machine(),
+            ..Default::default()
+        };
+        let body: String = (0..5).map(|k| format!("{}\n", tcp_row(&tcp(k)))).collect();
+        let text = format!("{TCP_COLUMNS}\n{body}\n");
+        let streamed: Vec<TcpState> = tcp_rows("tcp.csv", text.as_bytes())
+            .unwrap()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert_eq!(streamed, read_tcp("tcp.csv", &text).unwrap());
+        assert_eq!(streamed.len(), 5);
+        let bad = text.replacen(",1,", ",x,", 1);
+        let e = tcp_rows("tcp.csv", bad.as_bytes())
+            .unwrap()
+            .find_map(Result::err)
+            .unwrap();
+        assert_eq!((e.file.as_str(), e.line), ("tcp.csv", 2), "{e}");
+        let e = tcp_rows("tcp.csv", "step,t\n".as_bytes()).err().unwrap();
+        assert_eq!(e.line, 1);
+        assert!(tcp_rows("tcp.csv", "".as_bytes()).is_err());
     }
 
     #[test]
