@@ -256,31 +256,79 @@ fn a3(v: &[f64]) -> [f64; 3] {
 
 /// Parse a setpoint file ([`SETPOINT_COLUMNS`], or [`LEGACY_SETPOINT_COLUMNS`]: the job's tool and spindle).
 pub fn read_setpoints(file: &str, text: &str) -> Result<Vec<Setpoint>, CsvError> {
-    let (with_machine, r) = rows(
-        file,
-        text,
-        &[
-            (SETPOINT_COLUMNS, true),
-            (UNITLESS_SETPOINT_COLUMNS, true),
-            (LEGACY_SETPOINT_COLUMNS, false),
-        ],
-    )?;
+    let (with_machine, r) = rows(file, text, SETPOINT_HEADERS)?;
     r.into_iter()
-        .map(|(line, step, v)| {
-            Ok(Setpoint {
-                header: Header::new(Role::Optimiser, 0, step, v[0]),
-                s: v[1],
-                feed: v[2],
-                position: a3(&v[3..]),
-                orientation: [v[6], v[7], v[8], v[9]],
-                linear_velocity: a3(&v[10..]),
-                angular_velocity: a3(&v[13..]),
-                linear_acceleration: a3(&v[16..]),
-                angular_acceleration: a3(&v[19..]),
-                machine: row_machine(file, with_machine, line, &v)?,
-            })
-        })
+        .map(|(line, step, v)| setpoint_of(file, with_machine, line, step, &v))
         .collect()
+}
+
+/// The headers a setpoint file may have (current first), each with whether it has the machine columns.
+const SETPOINT_HEADERS: &[(&str, bool)] = &[
+    (SETPOINT_COLUMNS, true),
+    (UNITLESS_SETPOINT_COLUMNS, true),
+    (LEGACY_SETPOINT_COLUMNS, false),
+];
+
+fn setpoint_of(
+    file: &str,
+    with_machine: bool,
+    line: usize,
+    step: u64,
+    v: &[f64],
+) -> Result<Setpoint, CsvError> {
+    Ok(Setpoint {
+        header: Header::new(Role::Optimiser, 0, step, v[0]),
+        s: v[1],
+        feed: v[2],
+        position: a3(&v[3..]),
+        orientation: [v[6], v[7], v[8], v[9]],
+        linear_velocity: a3(&v[10..]),
+        angular_velocity: a3(&v[13..]),
+        linear_acceleration: a3(&v[16..]),
+        angular_acceleration: a3(&v[19..]),
+        machine: row_machine(file, with_machine, line, v)?,
+    })
+}
+
+/// A setpoint file read row by row ([`read_setpoints`] without holding the file or its rows), each setpoint
+/// with its line number.
+pub fn setpoint_rows<R: std::io::BufRead>(
+    file: &str,
+    reader: R,
+) -> Result<impl Iterator<Item = Result<(usize, Setpoint), CsvError>>, CsvError> {
+    stream_rows(file, reader, SETPOINT_HEADERS, setpoint_of)
+}
+
+/// The rows of a CSV file read one by one, each made by `make(file, with_machine, line, step, values)`
+/// with its line number. Read errors of `reader` are reported as parse errors at their line.
+fn stream_rows<R: std::io::BufRead, T>(
+    file: &str,
+    reader: R,
+    accepted: &'static [(&'static str, bool)],
+    make: fn(&str, bool, usize, u64, &[f64]) -> Result<T, CsvError>,
+) -> Result<impl Iterator<Item = Result<(usize, T), CsvError>>, CsvError> {
+    let mut lines = reader.lines().enumerate();
+    let head = match lines.next() {
+        Some((_, Ok(h))) => Some(h),
+        Some((_, Err(e))) => return Err(csv_error(file, 1, e.to_string())),
+        None => None,
+    };
+    let (columns, with_machine) = header(file, head.as_deref(), accepted)?;
+    let file = file.to_string();
+    Ok(lines.filter_map(move |(i, l)| {
+        let line = i + 1;
+        let l = match l {
+            Ok(l) => l,
+            Err(e) => return Some(Err(csv_error(&file, line, e.to_string()))),
+        };
+        match row(&file, columns, line, &l) {
+            Ok(None) => None,
+            Ok(Some((step, v))) => {
+                Some(make(&file, with_machine, line, step, &v).map(|x| (line, x)))
+            }
+            Err(e) => Some(Err(e)),
+        }
+    }))
 }
 
 /// Parse a TCP-state file ([`TCP_COLUMNS`], or [`LEGACY_TCP_COLUMNS`]: the job's tool and spindle).
@@ -321,26 +369,7 @@ pub fn tcp_rows<R: std::io::BufRead>(
     file: &str,
     reader: R,
 ) -> Result<impl Iterator<Item = Result<TcpState, CsvError>>, CsvError> {
-    let mut lines = reader.lines().enumerate();
-    let head = match lines.next() {
-        Some((_, Ok(h))) => Some(h),
-        Some((_, Err(e))) => return Err(csv_error(file, 1, e.to_string())),
-        None => None,
-    };
-    let (columns, with_machine) = header(file, head.as_deref(), TCP_HEADERS)?;
-    let file = file.to_string();
-    Ok(lines.filter_map(move |(i, l)| {
-        let line = i + 1;
-        let l = match l {
-            Ok(l) => l,
-            Err(e) => return Some(Err(csv_error(&file, line, e.to_string()))),
-        };
-        match row(&file, columns, line, &l) {
-            Ok(None) => None,
-            Ok(Some((step, v))) => Some(tcp_of(&file, with_machine, line, step, &v)),
-            Err(e) => Some(Err(e)),
-        }
-    }))
+    Ok(stream_rows(file, reader, TCP_HEADERS, tcp_of)?.map(|r| r.map(|(_, t)| t)))
 }
 
 /// Parse a milling-force file.

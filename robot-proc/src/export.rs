@@ -262,9 +262,25 @@ impl Default for Val3Settings {
 /// The joint-space CSV: `time_s,q1_deg,…,q6_deg,shoulder,elbow,wrist`, one row a step, degrees in Rust's
 /// shortest round-trip form.
 pub fn joint_csv(kin: &Kinematics, steps: &[ExportStep], q: &[[f64; NUM_JOINTS]]) -> String {
-    let mut s =
-        String::from("time_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,shoulder,elbow,wrist\n");
+    let mut s = Vec::new();
+    write_joint_csv(&mut s, kin, steps, q).expect("writing to memory");
+    String::from_utf8(s).expect("ASCII")
+}
+
+/// [`joint_csv`] written to `w` row by row (a long program's is gigabytes).
+pub fn write_joint_csv(
+    w: &mut impl std::io::Write,
+    kin: &Kinematics,
+    steps: &[ExportStep],
+    q: &[[f64; NUM_JOINTS]],
+) -> std::io::Result<()> {
+    writeln!(
+        w,
+        "time_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,shoulder,elbow,wrist"
+    )?;
+    let mut s = String::with_capacity(256);
     for (st, q) in steps.iter().zip(q) {
+        s.clear();
         s.push_str(&st.t.to_string());
         for v in q {
             s.push(',');
@@ -277,8 +293,9 @@ pub fn joint_csv(kin: &Kinematics, steps: &[ExportStep], q: &[[f64; NUM_JOINTS]]
             c.elbow.as_str(),
             c.wrist.as_str()
         ));
+        w.write_all(s.as_bytes())?;
     }
-    s
+    Ok(())
 }
 
 /// A pose as a VAL3 `trsf` literal {x, y, z, rx, ry, rz} (mm, deg; Rx-Ry-Rz).

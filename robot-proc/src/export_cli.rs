@@ -12,10 +12,12 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use ipc_types::csv::read_setpoints;
+use ipc_types::csv::setpoint_rows;
 use ipc_types::exit_code;
 use job::{pose_from_wire, Job};
-use robot_proc::export::{follow_ik, joint_csv, val3_program, Config, ExportStep, Val3Settings};
+use robot_proc::export::{
+    follow_ik, val3_program, write_joint_csv, Config, ExportStep, Val3Settings,
+};
 use robot_proc::export_rapid::{rapid_program, RapidSettings, ToolLoad};
 use robot_proc::flexible::model::TX200_TOML;
 use robot_proc::flexible::params::parse_model_file;
@@ -76,36 +78,32 @@ pub fn run(a: &ExportArgs) -> i32 {
         Err(e) => return bad(e),
     };
     let file = a.setpoints.display().to_string();
-    let text = match std::fs::read_to_string(&a.setpoints) {
-        Ok(t) => t,
+    // Read row by row: a long program's setpoint file is gigabytes.
+    let reader = match std::fs::File::open(&a.setpoints) {
+        Ok(f) => std::io::BufReader::with_capacity(1 << 16, f),
         Err(e) => return bad(format!("cannot read {file}: {e}")),
     };
-    let sps = match read_setpoints(&file, &text) {
-        Ok(s) => s,
+    let rows = match setpoint_rows(&file, reader) {
+        Ok(r) => r,
         Err(e) => return bad(e),
     };
-    if sps.is_empty() {
-        return bad(format!("{file}:2: no setpoint"));
-    }
-    // Data lines in file order (blank lines are skipped by the reader).
-    let lines: Vec<usize> = text
-        .lines()
-        .enumerate()
-        .skip(1)
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, _)| i + 1)
-        .collect();
-    let steps: Vec<ExportStep> = sps
-        .iter()
-        .zip(&lines)
-        .map(|(s, &line)| ExportStep {
+    let mut steps: Vec<ExportStep> = Vec::new();
+    for r in rows {
+        let (line, s) = match r {
+            Ok(x) => x,
+            Err(e) => return bad(e),
+        };
+        steps.push(ExportStep {
             t: s.header.time,
             pose: pose_from_wire(&s.position, &s.orientation),
             feed: s.feed,
             machine: (s.machine.tool, s.machine.spindle, s.machine.spindle_speed),
             line,
-        })
-        .collect();
+        });
+    }
+    if steps.is_empty() {
+        return bad(format!("{file}:2: no setpoint"));
+    }
     let kin = kinematics_from_job(&job);
     let poses: Vec<_> = steps.iter().map(|s| s.pose).collect();
     let q = match follow_ik(&kin, &poses, &job.reference_configuration()) {
@@ -138,7 +136,7 @@ pub fn run(a: &ExportArgs) -> i32 {
             a.job.display()
         ))
     };
-    let mut files = vec![("joints.csv", joint_csv(&kin, &steps, &q))];
+    let mut files = Vec::new();
     let mut said = Vec::new();
     if a.language != Language::Rapid {
         let prog = match val3_program(&kin, &steps, &q, &set) {
@@ -184,6 +182,16 @@ pub fn run(a: &ExportArgs) -> i32 {
     }
     if let Err(e) = std::fs::create_dir_all(&a.out) {
         eprintln!("robot-proc: error: cannot create {}: {e}", a.out.display());
+        return exit_code::RUN_FAILED;
+    }
+    let p = a.out.join("joints.csv");
+    let written = std::fs::File::create(&p).and_then(|f| {
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        write_joint_csv(&mut w, &kin, &steps, &q)?;
+        std::io::Write::flush(&mut w)
+    });
+    if let Err(e) = written {
+        eprintln!("robot-proc: error: cannot write {}: {e}", p.display());
         return exit_code::RUN_FAILED;
     }
     for (name, body) in files {
