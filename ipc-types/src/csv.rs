@@ -299,13 +299,16 @@ pub fn setpoint_rows<R: std::io::BufRead>(
     stream_rows(file, reader, SETPOINT_HEADERS, setpoint_of)
 }
 
+/// Builds a row's value from (file, with_machine, line, step, values).
+type MakeRow<T> = fn(&str, bool, usize, u64, &[f64]) -> Result<T, CsvError>;
+
 /// The rows of a CSV file read one by one, each made by `make(file, with_machine, line, step, values)`
 /// with its line number. Read errors of `reader` are reported as parse errors at their line.
 fn stream_rows<R: std::io::BufRead, T>(
     file: &str,
     reader: R,
     accepted: &'static [(&'static str, bool)],
-    make: fn(&str, bool, usize, u64, &[f64]) -> Result<T, CsvError>,
+    make: MakeRow<T>,
 ) -> Result<impl Iterator<Item = Result<(usize, T), CsvError>>, CsvError> {
     let mut lines = reader.lines().enumerate();
     let head = match lines.next() {
