@@ -249,6 +249,39 @@ fn apply_basis_t(phi: &[(usize, Vec<f64>)], u: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// Σ_i ‖W (h ∗ φ_i)‖², the squared column norms of the operator x ↦ W (h ∗ Φx) summed, each column computed
+/// over its own support only — node i's basis function φ_i spans a few nodes, its response the FIR's length
+/// more — rather than as a whole-run convolution per node (a 10-minute program has ~22 000 nodes and ~500 000
+/// samples). The nonzero terms are summed in the order the whole-run convolution sums them, and its other terms
+/// are exact zeros, so the value is the same to the last bit (`tests::column_norms_are_the_whole_run_ones`).
+fn column_norms2(h: &[f64], phi: &[(usize, Vec<f64>)], weight: &[f64]) -> f64 {
+    let len = weight.len();
+    let mut col = 0.0;
+    for (k0, w) in phi {
+        if w.is_empty() || h.is_empty() {
+            continue;
+        }
+        let (k0, last) = (*k0, k0 + w.len() - 1);
+        let end = (last + h.len()).min(len);
+        let mut sum = 0.0;
+        for (n, wn) in weight.iter().enumerate().take(end).skip(k0) {
+            let mut acc = 0.0;
+            for (i, hi) in h
+                .iter()
+                .enumerate()
+                .take((n - k0).min(h.len() - 1) + 1)
+                .skip(n.saturating_sub(last))
+            {
+                acc += hi * w[n - i - k0];
+            }
+            let v = acc * wn;
+            sum += v * v;
+        }
+        col += sum;
+    }
+    col
+}
+
 /// Norm-optimal update Δδ of the nodes of one axis: minimises ‖y + h∗(ΦΔδ)‖²_W + ρ‖Δδ‖² by conjugate gradients
 /// on the normal equations, the residual weighted by `weight` (1 on the samples to correct, 0 elsewhere).
 fn solve_axis(
@@ -272,12 +305,7 @@ fn solve_axis(
     };
     let m = phi.len();
     // ρ relative to the mean squared column norm of the operator.
-    let mut col = 0.0;
-    for i in 0..m {
-        let mut e = vec![0.0; m];
-        e[i] = 1.0;
-        col += a(&e).iter().map(|v| v * v).sum::<f64>();
-    }
+    let col = column_norms2(h, phi, weight);
     let rho = rho_rel * col / m.max(1) as f64;
     if rho.is_nan() || rho <= 0.0 {
         return vec![0.0; m];
@@ -384,6 +412,45 @@ pub fn apply(
 
 #[cfg(test)]
 mod tests {
+    /// The whole-run computation [`super::column_norms2`] replaces: one full convolution per node.
+    fn column_norms_whole_run(h: &[f64], phi: &[(usize, Vec<f64>)], weight: &[f64]) -> f64 {
+        let len = weight.len();
+        let m = phi.len();
+        let mut col = 0.0;
+        for i in 0..m {
+            let mut e = vec![0.0; m];
+            e[i] = 1.0;
+            let mut v = convolve(h, &apply_basis(phi, &e, len));
+            for (vi, w) in v.iter_mut().zip(weight) {
+                *vi *= w;
+            }
+            col += v.iter().map(|v| v * v).sum::<f64>();
+        }
+        col
+    }
+
+    #[test]
+    fn column_norms_are_the_whole_run_ones() {
+        // Pseudo-random taps, overlapping supports (one at the start, one running past the end, one empty),
+        // a weight with gaps.
+        let mut x = 0.37_f64;
+        let mut rnd = || {
+            x = (x * 3.9 * (1.0 - x)).clamp(1e-6, 1.0 - 1e-6);
+            x - 0.5
+        };
+        let h: Vec<f64> = (0..40).map(|_| rnd()).collect();
+        let len = 500;
+        let phi: Vec<(usize, Vec<f64>)> = [(0, 30), (20, 60), (100, 45), (470, 30), (300, 0), (250, 80)]
+            .iter()
+            .map(|&(k0, n)| (k0, (0..n).map(|_| rnd()).collect()))
+            .collect();
+        let weight: Vec<f64> = (0..len).map(|k| f64::from(u8::from(k % 97 > 12))).collect();
+        let a = column_norms2(&h, &phi, &weight);
+        let b = column_norms_whole_run(&h, &phi, &weight);
+        assert!(a > 0.0);
+        assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
+    }
+
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
