@@ -108,16 +108,43 @@ impl Fir {
     }
 }
 
+/// Outputs of [`convolve`] and [`correlate`] summed at once (independent sums, one per output).
+const BLOCK: usize = 8;
+
 /// Causal convolution (h ∗ x)(n) = Σ_i h_i x(n − i), same length as x.
+
 pub fn convolve(h: &[f64], x: &[f64]) -> Vec<f64> {
-    let mut y = vec![0.0; x.len()];
-    for (n, yn) in y.iter_mut().enumerate() {
-        let m = h.len().min(n + 1);
+    let len = x.len();
+    let mut y = vec![0.0; len];
+    // The outputs whose sum has every tap (n ≥ taps − 1) [`BLOCK`] at a time: independent sums, each in the
+    // order of the one-at-a-time loop (bit for bit its result, `tests::blocked_products_are_the_plain_ones`),
+    // so the additions overlap instead of waiting on each other.
+    let full = h.len().saturating_sub(1).min(len);
+    for (n, yn) in y.iter_mut().enumerate().take(full) {
         let mut acc = 0.0;
-        for i in 0..m {
+        for i in 0..=n {
             acc += h[i] * x[n - i];
         }
         *yn = acc;
+    }
+    let mut n = full;
+    while n + BLOCK <= len {
+        let mut acc = [0.0; BLOCK];
+        for (i, hi) in h.iter().enumerate() {
+            let xs = &x[n - i..n - i + BLOCK];
+            for (a, xv) in acc.iter_mut().zip(xs) {
+                *a += hi * xv;
+            }
+        }
+        y[n..n + BLOCK].copy_from_slice(&acc);
+        n += BLOCK;
+    }
+    for (k, yk) in y.iter_mut().enumerate().skip(n) {
+        let mut acc = 0.0;
+        for (i, hi) in h.iter().enumerate() {
+            acc += hi * x[k - i];
+        }
+        *yk = acc;
     }
     y
 }
@@ -126,13 +153,27 @@ pub fn convolve(h: &[f64], x: &[f64]) -> Vec<f64> {
 fn correlate(h: &[f64], w: &[f64]) -> Vec<f64> {
     let len = w.len();
     let mut x = vec![0.0; len];
-    for (n, xn) in x.iter_mut().enumerate() {
-        let m = h.len().min(len - n);
+    // The outputs whose sum has every tap (n + taps ≤ len) [`BLOCK`] at a time, as in [`convolve`].
+    let full = (len + 1).saturating_sub(h.len());
+    let mut n = 0;
+    while n + BLOCK <= full {
+        let mut acc = [0.0; BLOCK];
+        for (i, hi) in h.iter().enumerate() {
+            let ws = &w[n + i..n + i + BLOCK];
+            for (a, wv) in acc.iter_mut().zip(ws) {
+                *a += hi * wv;
+            }
+        }
+        x[n..n + BLOCK].copy_from_slice(&acc);
+        n += BLOCK;
+    }
+    for (k, xk) in x.iter_mut().enumerate().skip(n) {
+        let m = h.len().min(len - k);
         let mut acc = 0.0;
         for i in 0..m {
-            acc += h[i] * w[n + i];
+            acc += h[i] * w[k + i];
         }
-        *xn = acc;
+        *xk = acc;
     }
     x
 }
@@ -412,6 +453,66 @@ pub fn apply(
 
 #[cfg(test)]
 mod tests {
+    fn convolve_plain(h: &[f64], x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; x.len()];
+        for (n, yn) in y.iter_mut().enumerate() {
+            let m = h.len().min(n + 1);
+            let mut acc = 0.0;
+            for i in 0..m {
+                acc += h[i] * x[n - i];
+            }
+            *yn = acc;
+        }
+        y
+    }
+
+    fn correlate_plain(h: &[f64], w: &[f64]) -> Vec<f64> {
+        let len = w.len();
+        let mut x = vec![0.0; len];
+        for (n, xn) in x.iter_mut().enumerate() {
+            let m = h.len().min(len - n);
+            let mut acc = 0.0;
+            for i in 0..m {
+                acc += h[i] * w[n + i];
+            }
+            *xn = acc;
+        }
+        x
+    }
+
+    #[test]
+    fn blocked_products_are_the_plain_ones() {
+        let mut z = 0.61_f64;
+        let mut rnd = || {
+            z = (z * 3.9 * (1.0 - z)).clamp(1e-6, 1.0 - 1e-6);
+            z - 0.5
+        };
+        for (taps, len) in [
+            (1, 1),
+            (3, 2),
+            (40, 39),
+            (40, 40),
+            (40, 41),
+            (40, 203),
+            (7, 1000),
+            (400, 1203),
+        ] {
+            let h: Vec<f64> = (0..taps).map(|_| rnd()).collect();
+            let x: Vec<f64> = (0..len).map(|_| rnd()).collect();
+            let bits = |v: Vec<f64>| v.into_iter().map(f64::to_bits).collect::<Vec<_>>();
+            assert_eq!(
+                bits(convolve(&h, &x)),
+                bits(convolve_plain(&h, &x)),
+                "convolve {taps}/{len}"
+            );
+            assert_eq!(
+                bits(correlate(&h, &x)),
+                bits(correlate_plain(&h, &x)),
+                "correlate {taps}/{len}"
+            );
+        }
+    }
+
     /// The whole-run computation [`super::column_norms2`] replaces: one full convolution per node.
     fn column_norms_whole_run(h: &[f64], phi: &[(usize, Vec<f64>)], weight: &[f64]) -> f64 {
         let len = weight.len();
@@ -440,10 +541,11 @@ mod tests {
         };
         let h: Vec<f64> = (0..40).map(|_| rnd()).collect();
         let len = 500;
-        let phi: Vec<(usize, Vec<f64>)> = [(0, 30), (20, 60), (100, 45), (470, 30), (300, 0), (250, 80)]
-            .iter()
-            .map(|&(k0, n)| (k0, (0..n).map(|_| rnd()).collect()))
-            .collect();
+        let phi: Vec<(usize, Vec<f64>)> =
+            [(0, 30), (20, 60), (100, 45), (470, 30), (300, 0), (250, 80)]
+                .iter()
+                .map(|&(k0, n)| (k0, (0..n).map(|_| rnd()).collect()))
+                .collect();
         let weight: Vec<f64> = (0..len).map(|k| f64::from(u8::from(k % 97 > 12))).collect();
         let a = column_norms2(&h, &phi, &weight);
         let b = column_norms_whole_run(&h, &phi, &weight);
