@@ -112,7 +112,6 @@ impl Fir {
 const BLOCK: usize = 8;
 
 /// Causal convolution (h ∗ x)(n) = Σ_i h_i x(n − i), same length as x.
-
 pub fn convolve(h: &[f64], x: &[f64]) -> Vec<f64> {
     let len = x.len();
     let mut y = vec![0.0; len];
