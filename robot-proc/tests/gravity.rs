@@ -70,9 +70,13 @@ fn weightless_model_file() -> PathBuf {
     let bundled = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/tx200.toml");
     let text = std::fs::read_to_string(bundled).unwrap();
     assert!(text.contains("gravity_m_s2 = [0.0, 0.0, -9.81]"));
+    // One file per call: the tests of this binary run in parallel threads, and a file rewritten by one while
+    // another reads it reads empty.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("robot-gravity-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let f = dir.join("tx200-weightless.toml");
+    let f = dir.join(format!("tx200-weightless-{k}.toml"));
     std::fs::write(
         &f,
         text.replace(
