@@ -38,6 +38,17 @@ fn at(samples: &[ErrorSample], t: f64) -> nalgebra::Vector3<f64> {
     a.error + (b.error - a.error) * ((t - a.t) / (b.t - a.t))
 }
 
+/// The largest ‖e_spliced − e_full‖ over the spliced run's steps, the full run interpolated at their times (the
+/// spliced steps after the splice are the reference's, off the run's time grid).
+fn largest_difference(spliced: &[ErrorSample], full: &[ErrorSample]) -> f64 {
+    let t_end = full.last().unwrap().t;
+    spliced
+        .iter()
+        .filter(|r| r.t <= t_end)
+        .map(|r| (r.error - at(full, r.t)).norm())
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn a_spliced_run_matches_the_full_run_within_the_tolerance() {
     let out = scratch("splice");
@@ -86,15 +97,8 @@ fn a_spliced_run_matches_the_full_run_within_the_tolerance() {
         spliced.samples[..k] == full.samples[..k],
         "bit for bit before the splice"
     );
-    // Every spliced step against the full run at the same time (linear interpolation of the full run's steps;
-    // the spliced steps are the reference's, off the run's time grid).
-    let t_end = full.samples.last().unwrap().t;
-    let worst = spliced
-        .samples
-        .iter()
-        .filter(|r| r.t <= t_end)
-        .map(|r| (r.error - at(&full.samples, r.t)).norm())
-        .fold(0.0, f64::max);
+    // Every spliced step against the full run at the same time.
+    let worst = largest_difference(&spliced.samples, &full.samples);
     println!("largest error difference {worst:.3e} m");
     assert!(worst <= 1.2 * AIR_TOLERANCE, "{worst:e} m");
     // Its CSVs end with the reference's rows, renumbered and shifted in time.
@@ -201,13 +205,7 @@ fn a_run_rejoined_before_a_later_pass_is_spliced_within_the_tolerance() {
         joined < full.samples[first_cut_of_pass2].s,
         "spliced before pass 2"
     );
-    let t_end = full.samples.last().unwrap().t;
-    let worst = spliced
-        .samples
-        .iter()
-        .filter(|r| r.t <= t_end)
-        .map(|r| (r.error - at(&full.samples, r.t)).norm())
-        .fold(0.0, f64::max);
+    let worst = largest_difference(&spliced.samples, &full.samples);
     println!("largest error difference {worst:.3e} m");
     assert!(worst <= 2.0 * REJOIN_TOLERANCE, "{worst:e} m");
     assert_eq!(spliced.metrics.cycle_time_s, full.metrics.cycle_time_s);

@@ -332,10 +332,11 @@ impl<T: Transport> Workflow<'_, T> {
         let Some(stop) = run.stopped else {
             let steps = run.steps;
             let sim = self.evaluate(traj, run, stage, iteration)?;
-            let Some(bound) = bound_mm2 else {
+            // With `--full-runs` the whole run: where it would have stopped. (A run in pieces was checked at
+            // every grid step already.)
+            let Some(bound) = bound_mm2.filter(|_| !self.params.checkpoints) else {
                 return Ok(Trial::Done(Box::new(sim)));
             };
-            // A whole run (`--full-runs`, or one that never reached its bound): where it would have stopped.
             let m = &self.params.metrics;
             let sections = self.sections.as_deref();
             return Ok(
