@@ -3,7 +3,7 @@
 # prefix and one job file.
 #
 # usage: scripts/cosim.sh [--job FILE] [--out DIR] [--robot CMD] [--cutter CMD] [--prefix P] [--check]
-#                         [--debug] [--no-build] [--deadline-s S] [-- EXTRA OPTIMISER ARGS]
+#                         [--debug] [--no-build] [--deadline-s S] [--jobs N] [-- EXTRA OPTIMISER ARGS]
 #
 #   --job FILE     job file (default: optimiser-proc/jobs/paper-case.toml, the paper's case)
 #   --out DIR      results folder (default: results)
@@ -13,6 +13,9 @@
 #   --prefix P     service prefix, 1–48 of A-Z a-z 0-9 - (default: a fresh unique one)
 #   --check        check the job with the whole set and run nothing: the optimiser its file and trajectory,
 #                  the robot its reach, the cutter the tool's engagement with the stock (exit 2 if refused)
+#   --jobs N       process sets, 1–16 (default 1): the set of prefix P and N − 1 helper sets (prefixes P-2 … P-N,
+#                  robot and cutter each) on which the optimiser tries several line-search steps at once; the
+#                  results are the same for every N, only the wall time differs
 #   --debug        use the debug build instead of release
 #   --no-build     do not run cargo build
 #   (env COSIM_BIN_DIR: folder of the binaries, default target/<profile>)
@@ -32,10 +35,11 @@ profile=release
 build=1
 check=0
 deadline=5
+jobs=1
 extra=()
 while [ $# -gt 0 ]; do
     case "$1" in
-        --job|--out|--robot|--cutter|--prefix|--deadline-s)
+        --job|--out|--robot|--cutter|--prefix|--deadline-s|--jobs)
             if [ $# -lt 2 ]; then echo "cosim.sh: $1 needs a value (see --help)" >&2; exit 2; fi ;;
     esac
     case "$1" in
@@ -45,11 +49,12 @@ while [ $# -gt 0 ]; do
         --cutter) cutter_cmd="$2"; shift 2 ;;
         --prefix) prefix="$2"; shift 2 ;;
         --deadline-s) deadline="$2"; shift 2 ;;
+        --jobs) jobs="$2"; shift 2 ;;
         --debug) profile=debug; shift ;;
         --check) check=1; shift ;;
         --no-build) build=0; shift ;;
         --) shift; extra=("$@"); break ;;
-        -h|--help) sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "cosim.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -59,6 +64,12 @@ if [ ! -f "$job" ]; then echo "cosim.sh: job file $job not found" >&2; exit 2; f
 # characters the binaries accept (no '_', which ends the file prefix, so one prefix never matches another's files).
 if [ -n "$prefix" ] && ! [[ "$prefix" =~ ^[A-Za-z0-9-]{1,48}$ ]]; then
     echo "cosim.sh: --prefix \"$prefix\": allowed 1 to 48 characters A-Z a-z 0-9 -" >&2; exit 2
+fi
+if ! [[ "$jobs" =~ ^[0-9]{1,2}$ ]] || [ "$jobs" -lt 1 ] || [ "$jobs" -gt 16 ]; then
+    echo "cosim.sh: --jobs \"$jobs\": allowed 1 to 16 process sets" >&2; exit 2
+fi
+if [ -n "$prefix" ] && [ "$jobs" -gt 1 ] && [ "${#prefix}" -gt $((48 - 1 - ${#jobs})) ]; then
+    echo "cosim.sh: --prefix \"$prefix\": with --jobs $jobs at most $((48 - 1 - ${#jobs})) characters (the helper sets' prefixes add -$jobs)" >&2; exit 2
 fi
 case "$deadline" in
     ''|*[!0-9.]*) echo "cosim.sh: --deadline-s \"$deadline\": allowed a positive number of seconds" >&2; exit 2 ;;
@@ -71,6 +82,10 @@ if [ "$build" = 1 ]; then
 fi
 bin="${COSIM_BIN_DIR:-${CARGO_TARGET_DIR:-$root/target}/$profile}"
 [ -z "$prefix" ] && prefix="vm$$x$(date +%s%N | tail -c 10)"
+# The prefixes of the process sets: P, then P-2 … P-N for the helper sets (`--jobs N`; `--check` checks with one).
+[ "$check" = 1 ] && jobs=1
+prefixes=("$prefix")
+for ((k = 2; k <= jobs; k++)); do prefixes+=("$prefix-$k"); done
 [ -z "$robot_cmd" ] && robot_cmd="$bin/robot-proc run --deadline-s $deadline"
 [ -z "$cutter_cmd" ] && cutter_cmd="$bin/cutter-proc run --deadline-s $deadline"
 read -r -a robot_argv <<< "$robot_cmd"
@@ -86,13 +101,16 @@ if [ "$code" -ne 0 ]; then
 fi
 
 cleanup() {
-    # Dead nodes of the prefix are cleaned; the files are removed only when no live node is left (exit 0): a
+    # Dead nodes of each prefix are cleaned; the files are removed only when no live node is left (exit 0): a
     # live one belongs to a running set that must not lose its shared memory.
-    if "$bin/robot-proc" cleanup --prefix "$prefix" > /dev/null 2>&1; then
-        # Anything left now belongs to processes of this set that are all gone.
-        rm -rf /dev/shm/iox2_vm_"${prefix}"_* 2> /dev/null
-        find /tmp/iceoryx2 -name "iox2_vm_${prefix}_*" -exec rm -rf {} + 2> /dev/null
-    fi
+    local p
+    for p in "${prefixes[@]}"; do
+        if "$bin/robot-proc" cleanup --prefix "$p" > /dev/null 2>&1; then
+            # Anything left now belongs to processes of this set that are all gone.
+            rm -rf /dev/shm/iox2_vm_"${p}"_* 2> /dev/null
+            find /tmp/iceoryx2 -name "iox2_vm_${p}_*" -exec rm -rf {} + 2> /dev/null
+        fi
+    done
     [ -n "${lock:-}" ] && rm -f "$lock"
 }
 
@@ -111,12 +129,14 @@ if command -v flock > /dev/null 2>&1; then
         lock="$lockfile"
     fi
 fi
-probe=$("$bin/robot-proc" cleanup --prefix "$prefix" 2>&1 > /dev/null)
-if [ $? -eq 2 ]; then
-    echo "cosim.sh: ${probe#robot-proc: error: }" >&2
-    [ -n "$lock" ] && rm -f "$lock"
-    exit 2
-fi
+for p in "${prefixes[@]}"; do
+    probe=$("$bin/robot-proc" cleanup --prefix "$p" 2>&1 > /dev/null)
+    if [ $? -eq 2 ]; then
+        echo "cosim.sh: ${probe#robot-proc: error: }" >&2
+        [ -n "$lock" ] && rm -f "$lock"
+        exit 2
+    fi
+done
 
 declare -A name_of
 pids=()
@@ -176,10 +196,14 @@ add_to_manifest() {
 }
 start robot "${robot_argv[@]}" --job "$job" --prefix "$prefix"
 start cutter "${cutter_argv[@]}" --job "$job" --prefix "$prefix"
+for ((k = 2; k <= jobs; k++)); do
+    start "robot-$k" "${robot_argv[@]}" --job "$job" --prefix "$prefix-$k"
+    start "cutter-$k" "${cutter_argv[@]}" --job "$job" --prefix "$prefix-$k"
+done
 if [ "$check" = 1 ]; then
     start optimiser "$bin/optimiser-proc" check --job "$job" --prefix "$prefix" --deadline-s "$deadline" "${extra[@]}"
 else
-    start optimiser "$bin/optimiser-proc" run --job "$job" --prefix "$prefix" --out "$out" --deadline-s "$deadline" "${extra[@]}"
+    start optimiser "$bin/optimiser-proc" run --job "$job" --prefix "$prefix" --out "$out" --deadline-s "$deadline" --jobs "$jobs" "${extra[@]}"
 fi
 
 # The others are told through the abort channel and exit within milliseconds; one that had not joined yet (still
@@ -226,6 +250,11 @@ done
 cleanup
 # The exit code names the root cause: the optimiser's when it gave one (1 run failed, 2 bad input, 130
 # interrupted: it hears every peer's reason), else the first failure's, a signal (kill -9) counting as a failed run.
+# (An optimiser stopped by the launcher's own SIGTERM, after another process failed — a helper set's peer, which
+# the optimiser only hears of at its next run — is not the root cause.)
+if [ "$opt_code" = 130 ] && [ "$interrupted" = 0 ] && [ -n "$killer" ] && [ "$first_fail" -ne 0 ] && [ "$first_fail" -ne 130 ]; then
+    opt_code=""
+fi
 case "$opt_code" in
     1|2|130) status=$opt_code ;;
     *) case "$first_fail" in

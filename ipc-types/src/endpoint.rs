@@ -754,7 +754,15 @@ pub fn serve<T: Transport, L: StepLoop>(ep: &mut Endpoint<T>, l: &mut L) -> Resu
             }
             Some(ControlKind::RunStart) => {
                 ep.begin_run(c.header.run_id);
-                steps_done = l.run(ep, &c)?;
+                // A run that shares the cores with other process sets waits without spinning: a spinning
+                // peer would take a core from another set's computing one.
+                let spin = ep.wait.spin;
+                if c.shared != 0 {
+                    ep.wait.spin = std::time::Duration::ZERO;
+                }
+                let r = l.run(ep, &c);
+                ep.wait.spin = spin;
+                steps_done = r?;
             }
             Some(ControlKind::RunEnd) => {
                 let st = Status {

@@ -41,6 +41,12 @@
 //! ([`Status::checkpoints`], [`StepLoop::save`] / [`StepLoop::restore`], default: it does not); the optimiser
 //! sends neither to a set where one peer does not, and runs every co-simulation from the initial state.
 //!
+//! # Several process sets
+//! An optimiser may drive several process sets at once (`optimiser-proc run --jobs N`: the set of `--prefix P`
+//! and helper sets of prefixes `P-2` … `P-N`, each a robot and a cutter of its own). A RunStart with `shared`
+//! = 1 tells a peer that other sets run beside it: it waits for each message without spinning, so that two sets
+//! on two cores do not take each other's core. Only the timing changes.
+//!
 //! Messages are matched by step index and run id; a step mismatch, a non-finite value or a wrong schema
 //! version is a [`CosimError::Protocol`] naming the step and the peer. A peer that misses the deadline or whose
 //! node is dead is a [`CosimError::PeerTimeout`] / [`CosimError::PeerDied`] naming it.

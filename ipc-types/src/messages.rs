@@ -181,7 +181,7 @@ pub enum ControlKind {
 /// Control message (optimiser → robot and cutter).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vm::Control.v2")]
+#[type_name("vm::Control.v3")]
 pub struct Control {
     pub header: Header,
     /// [`ControlKind`] as u32.
@@ -193,6 +193,11 @@ pub struct Control {
     pub steps: u64,
     /// Time step (s) (RunStart).
     pub dt: f64,
+    /// 1 (RunStart): other process sets run at the same time on the machine's cores, so the peers wait for
+    /// messages during this run without spinning (they block on the wake event at once); 0: they spin for their
+    /// `--spin-us` first. Only the timing differs, never a result.
+    pub shared: u32,
+    pub _reserved: u32,
 }
 
 impl Control {
@@ -435,7 +440,7 @@ const _: () = assert!(core::mem::size_of::<Machine>() == 16);
 const _: () = assert!(core::mem::size_of::<Setpoint>() == 32 + 8 * (3 + 4 + 3 * 4 + 2) + 16);
 const _: () = assert!(core::mem::size_of::<TcpState>() == 32 + 8 * (3 + 4 + 3 + 3) + 16);
 const _: () = assert!(core::mem::size_of::<MillingForce>() == 32 + 8 * 6 + 8 + 16);
-const _: () = assert!(core::mem::size_of::<Control>() == 32 + 8 + 16);
+const _: () = assert!(core::mem::size_of::<Control>() == 32 + 8 + 16 + 8);
 const _: () = assert!(core::mem::size_of::<Status>() == 32 + 8 + 8 + 8 + 3 * 8 + 8 + 3 * 8);
 const _: () = assert!(core::mem::size_of::<Abort>() == 32 + 8 + ABORT_TEXT_LEN);
 const _: () = assert!(core::mem::align_of::<Setpoint>() == 8);

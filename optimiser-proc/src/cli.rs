@@ -95,6 +95,12 @@ pub struct RunArgs {
     /// part, `part_<stage>.stl`, beside the final `part.stl`).
     #[arg(long)]
     pub stage_parts: bool,
+    /// Process sets to drive at once: the one of `--prefix P` and N − 1 helper sets of prefixes P-2 … P-N, each
+    /// a robot and a cutter started with the same job (`scripts/cosim.sh --jobs N` starts them). The
+    /// compensation stage tries its line-search steps on several sets at once; the results are the same for
+    /// every N.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
+    pub jobs: u64,
 }
 
 /// Subcommands.

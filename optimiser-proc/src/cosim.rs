@@ -16,6 +16,8 @@ pub struct Cosim<T: Transport> {
     reports: [ReadyReport; 2],
     window: u64,
     next_run_id: u64,
+    /// Whether the runs share the cores with other process sets (`Control::shared`).
+    shared: bool,
 }
 
 impl<T: Transport> Cosim<T> {
@@ -28,6 +30,7 @@ impl<T: Transport> Cosim<T> {
             reports,
             window: DEFAULT_SETPOINT_WINDOW,
             next_run_id: 1,
+            shared: false,
         })
     }
 
@@ -57,6 +60,12 @@ impl<T: Transport> Cosim<T> {
         on_step: impl FnMut(u64, &TcpState, &MillingForce),
     ) -> Result<u64, CosimError> {
         self.run_from(0, true, steps, dt, setpoints, on_step)
+    }
+
+    /// Tell the peers whether the next runs share the machine's cores with other process sets
+    /// (`Control::shared`: they then wait without spinning). Only the timing depends on it.
+    pub fn set_shared(&mut self, shared: bool) {
+        self.shared = shared;
     }
 
     /// Whether both peers save and restore checkpoints (their Ready reports).
@@ -123,6 +132,8 @@ impl<T: Transport> Cosim<T> {
             reset: u32::from(reset),
             steps,
             dt,
+            shared: u32::from(self.shared),
+            ..Default::default()
         };
         ep.send(&Message::Control(start))?;
         let mut sent = 0u64;
@@ -166,6 +177,22 @@ impl<T: Transport> Cosim<T> {
             }
         }
         Ok(run_id)
+    }
+
+    /// Between runs: a Hello, answered by both peers with their Ready report again — that the optimiser is still
+    /// there, for a set left idle longer than its peers' idle deadline (a helper set while the first set runs a
+    /// long program).
+    pub fn keep_alive(&mut self) -> Result<(), CosimError> {
+        let c = Control {
+            header: self.ep.header(0, 0.0),
+            kind: ControlKind::Hello as u32,
+            ..Default::default()
+        };
+        self.ep.send(&Message::Control(c))?;
+        for peer in [Role::Robot, Role::Cutter] {
+            self.ep.recv_status(peer, StatusKind::Ready, Phase::Run)?;
+        }
+        Ok(())
     }
 
     /// Tell the peers to exit cleanly.

@@ -13,6 +13,7 @@ use job::peer::{init_tracing, interrupt_flag};
 use job::{Job, JobSource, Stage};
 use optimiser_proc::config::RunSettings;
 use optimiser_proc::record::write_file;
+use optimiser_proc::workflow::sets::{Connect, HelperSets};
 use optimiser_proc::workflow::summary::{stages_table, window_study_table, Summary};
 use optimiser_proc::workflow::{checked_trajectory, prepare_trajectory, StageError, Workflow};
 use optimiser_proc::Cosim;
@@ -81,7 +82,18 @@ fn real_main(cli: Cli) -> i32 {
             };
             let settings = run.settings(&job);
             let job_file = src.file.clone();
-            let result = run_stages(&mut cosim, &job_file, &job, &traj, &run, &settings);
+            let helpers = match helper_sets(&connect, run.jobs) {
+                Ok(h) => h,
+                Err(e) => {
+                    let code = e.exit_code();
+                    print_error("optimiser-proc", &e);
+                    cosim
+                        .endpoint()
+                        .send_abort(code, &format!("optimiser: {e}"));
+                    return code;
+                }
+            };
+            let result = run_stages(&mut cosim, helpers, &job_file, &job, &traj, &run, &settings);
             match result {
                 Ok(summary) => {
                     print!("{}", window_study_table(&summary));
@@ -153,6 +165,39 @@ fn connect_set(c: &ConnectArgs) -> Result<(Job, JobSource, Trajectory, Cosim<Iox
     Ok((job, src, traj, cosim))
 }
 
+/// The helper process sets of `--jobs N` (prefixes P-2 … P-N), each joined by a thread of its own; `None` for
+/// one set. A failure names its set; a set whose peer refused or that never answered is told to stop.
+fn helper_sets(c: &ConnectArgs, jobs: u64) -> Result<Option<HelperSets>, StageError> {
+    if jobs < 2 {
+        return Ok(None);
+    }
+    let wait = c.wait().map_err(StageError::Sets)?;
+    let flag = interrupt_flag().map_err(|e| StageError::Sets(e.to_string()))?;
+    let sets: Vec<(String, Connect<IoxTransport>)> = (2..=jobs)
+        .map(|k| {
+            let prefix = format!("{}-{k}", c.prefix);
+            let name = format!("{k} (prefix {prefix})");
+            let flag = flag.clone();
+            let connect: Connect<IoxTransport> = Box::new(move || {
+                let transport = IoxTransport::new(&prefix, Role::Optimiser)?;
+                let ep = Endpoint::new(transport, wait).with_interrupt(flag);
+                Cosim::connect(ep).inspect_err(|e| {
+                    if !matches!(e, CosimError::PeerAborted { .. }) {
+                        abort_peers(
+                            &prefix,
+                            Role::Optimiser,
+                            e.exit_code(),
+                            &format!("optimiser: {e}"),
+                        );
+                    }
+                })
+            });
+            (name, connect)
+        })
+        .collect();
+    HelperSets::spawn(sets).map(Some)
+}
+
 /// `check`: what each process found, then shut the set down.
 fn report_check(job: &Job, src: &JobSource, traj: &Trajectory, cosim: Cosim<IoxTransport>) -> i32 {
     let [robot, cutter] = *cosim.reports();
@@ -195,6 +240,7 @@ fn report_check(job: &Job, src: &JobSource, traj: &Trajectory, cosim: Cosim<IoxT
 /// The stages up to the settings' last one, with progress lines on stderr.
 fn run_stages<T: ipc_types::Transport>(
     cosim: &mut Cosim<T>,
+    helpers: Option<HelperSets>,
     job_file: &str,
     job: &Job,
     traj: &trajectory::Trajectory,
@@ -205,6 +251,7 @@ fn run_stages<T: ipc_types::Transport>(
     let fp = settings.feedrate;
     let out = &run.out;
     let mut wf = Workflow::new(cosim, job_file, job, out, params);
+    wf.helpers = helpers;
     // A bar over the co-simulations, up to the most the stages may run, with one line per co-simulation
     // above it.
     let most = settings.most_runs();

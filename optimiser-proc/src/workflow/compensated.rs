@@ -155,7 +155,8 @@ impl<T: Transport> Workflow<'_, T> {
     /// The line search of an ILC iteration: δ = `base` + α·`step` from `best`'s trajectory at α = 1, ½, ¼ (only
     /// α = 1 when `once`), each co-simulated as iteration `sims` + 1 of `stage` (its CSV kept) and passed to
     /// `tried` (its trajectory and samples), until one lowers `best`'s accumulated error or `sims` reaches
-    /// `budget`. That run, or `None`. With `shortcut` (when nothing but the metrics of a trial is used) a trial
+    /// `budget`. That run, or `None`. Without `shortcut`, helper process sets run the next steps' trials beside
+    /// the first ([`super::sets`]): the same trials are taken, in the same order. With `shortcut` (when nothing but the metrics of a trial is used) a trial
     /// stops as soon as the stations it has passed already hold `best`'s accumulated error ([`super::runs`]: the
     /// same decision as its whole run), or where it has rejoined the reference ([`super::resim::Join`]).
     #[allow(clippy::too_many_arguments)]
@@ -172,30 +173,59 @@ impl<T: Transport> Workflow<'_, T> {
         mut tried: impl FnMut(&trajectory::Trajectory, &[ErrorSample]),
     ) -> Result<Option<Simulated>, StageError> {
         let before = best.metrics.accumulated_error_mm2;
-        for alpha in [1.0, 0.5, 0.25] {
-            if *sims >= budget {
-                break;
+        let alphas: &[f64] = if once { &[1.0] } else { &[1.0, 0.5, 0.25] };
+        // With helper sets, the trials of a line search that runs them whole go several at a time
+        // ([`super::sets`]); their results are taken in the order below, the ones never reached dropped.
+        let helpers = match &self.helpers {
+            Some(h) if !shortcut => h.len(),
+            _ => 0,
+        };
+        let mut next = 0;
+        while next < alphas.len() && *sims < budget {
+            let k = (alphas.len() - next).min(budget - *sims).min(1 + helpers);
+            let mut trajs = Vec::with_capacity(k);
+            for alpha in &alphas[next..next + k] {
+                let mut traj = best.trajectory.clone();
+                ilc::apply(&mut traj, base, step, *alpha)?;
+                trajs.push(traj);
             }
-            let mut traj = best.trajectory.clone();
-            ilc::apply(&mut traj, base, step, alpha)?;
-            *sims += 1;
-            let name = format!("run_{}_{:02}.csv", stage.name(), *sims);
+            next += k;
+            for (h, traj) in trajs.iter().enumerate().skip(1) {
+                self.submit(h - 1, traj)?;
+            }
+            self.cosim.set_shared(k > 1);
             let bound = shortcut.then_some(before);
-            match self.trial(&traj, stage, *sims, bound, shortcut)? {
-                Trial::Done(sim) => {
-                    self.keep_run(&sim.files, &name)?;
-                    tried(&traj, &sim.samples);
-                    if sim.metrics.accumulated_error_mm2 < before {
-                        return Ok(Some(*sim));
+            let first = self.trial(&trajs[0], stage, *sims + 1, bound, shortcut);
+            self.cosim.set_shared(false);
+            // (On a failure the helpers still running are cancelled with the workflow.)
+            let mut first = Some(first?);
+            for (j, traj) in trajs.iter().enumerate() {
+                *sims += 1;
+                let name = format!("run_{}_{:02}.csv", stage.name(), *sims);
+                let trial = match first.take() {
+                    Some(t) => t,
+                    None => {
+                        let run = self.collect(j - 1)?;
+                        Trial::Done(Box::new(self.evaluate(traj, run, stage, *sims)?))
+                    }
+                };
+                match trial {
+                    Trial::Done(sim) => {
+                        self.keep_run(&sim.files, &name)?;
+                        tried(traj, &sim.samples);
+                        if sim.metrics.accumulated_error_mm2 < before {
+                            // The trials after this one are never reached.
+                            for h in j..k - 1 {
+                                self.cancel(h)?;
+                            }
+                            return Ok(Some(*sim));
+                        }
+                    }
+                    Trial::Stopped { samples, files } => {
+                        self.keep_run(&files, &name)?;
+                        tried(traj, &samples);
                     }
                 }
-                Trial::Stopped { samples, files } => {
-                    self.keep_run(&files, &name)?;
-                    tried(&traj, &samples);
-                }
-            }
-            if once {
-                break;
             }
         }
         Ok(None)

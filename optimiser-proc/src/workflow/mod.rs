@@ -50,6 +50,7 @@ pub mod manifest;
 pub mod optimised;
 pub mod resim;
 pub mod runs;
+pub mod sets;
 pub mod summary;
 mod window_study;
 
@@ -74,6 +75,16 @@ pub enum StageError {
     /// The feedrate stage could not be set up or run (troubled areas, Nelder–Mead).
     #[error("feedrate stage: {0}")]
     Feedrate(String),
+    /// A helper process set failed ([`sets`]).
+    #[error("process set {set}: {source}")]
+    Set {
+        /// Its number and prefix.
+        set: String,
+        source: Box<StageError>,
+    },
+    /// The helper process sets could not be run.
+    #[error("process sets: {0}")]
+    Sets(String),
 }
 
 impl StageError {
@@ -82,6 +93,7 @@ impl StageError {
         match self {
             StageError::Job(_) => ipc_types::exit_code::BAD_INPUT,
             StageError::Cosim(c) => c.exit_code(),
+            StageError::Set { source, .. } => source.exit_code(),
             _ => ipc_types::exit_code::RUN_FAILED,
         }
     }
@@ -208,6 +220,8 @@ pub struct Workflow<'a, T: Transport> {
     next_run: u64,
     /// The run later runs start from when their setpoints begin as its do ([`resim`]).
     pub reference: Option<resim::Reference>,
+    /// Helper process sets (`--jobs N`, [`sets`]): none by default.
+    pub helpers: Option<sets::HelperSets>,
 }
 
 /// Points of one curve of a figure at most (a long run's curve keeps the largest value of each run of k
@@ -304,6 +318,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             on_run: Box::new(|_| {}),
             next_run: 1,
             reference: None,
+            helpers: None,
         }
     }
 
