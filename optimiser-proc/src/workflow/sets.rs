@@ -64,7 +64,7 @@ pub type Connect<T> = Box<dyn FnOnce() -> Result<Cosim<T>, CosimError> + Send>;
 
 /// A helper left idle this long tells its peers it is still there ([`Cosim::keep_alive`]): less than their
 /// idle deadline (300 s).
-const KEEP_ALIVE: std::time::Duration = std::time::Duration::from_secs(60);
+const KEEP_ALIVE: std::time::Duration = std::time::Duration::from_secs(120);
 
 /// How often an idle helper looks at its peers' liveness.
 const LIVENESS_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
