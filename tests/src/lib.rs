@@ -253,6 +253,12 @@ impl InprocSet {
         optimiser_proc::workflow::Workflow::new(&mut self.cosim, &file, &self.job, out, params)
     }
 
+    /// The optimiser's side only, the robot and cutter threads left running until its shutdown (a helper set
+    /// of `optimiser_proc::workflow::sets`, joined in its own thread).
+    pub fn into_cosim(self) -> optimiser_proc::Cosim<inproc::InprocTransport> {
+        self.cosim
+    }
+
     /// Shut the set down and join its threads.
     pub fn finish(self) -> Result<()> {
         self.cosim.shutdown()?;

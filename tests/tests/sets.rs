@@ -2,7 +2,8 @@
 //! `optimiser_proc::workflow::sets`): the paper case's compensation stage — an accepted α = 1 step (the
 //! speculative α = ½ beside it cancelled) and a line search whose three steps are all rejected (two of them run
 //! at once) — gives byte-identical results with one and with two sets; a helper set's peer killed with -9 is
-//! named, the launcher exits 1 and no shared memory of either set remains; a bad `--jobs` exits 2.
+//! named, the launcher exits 1 and no shared memory of either set remains; a bad `--jobs` exits 2; over the
+//! in-process transport, helper sets whose every speculative run is cancelled change nothing either.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -122,5 +123,69 @@ fn a_bad_jobs_value_exits_2() {
         let o = launch(&job(PAPER), &out, &["--jobs", bad], LIMIT).unwrap();
         assert_eq!(code(&o), Some(2), "--jobs {bad}: {}", stderr(&o));
         assert!(stderr(&o).contains("--jobs"), "{}", stderr(&o));
+    }
+}
+
+/// The short job's initial and compensated stages in-process, with `helpers` helper sets (each an in-process set
+/// started in its helper thread); a keep-alive on the first set before the stages.
+fn inproc_stages(helpers: usize, out: &Path) -> serde_json::Value {
+    use optimiser_proc::workflow::sets::{Connect, HelperSets};
+    let short = job("tests/jobs/short.toml");
+    let mut set = InprocSet::start(&short, "flexible", "dexel").unwrap();
+    set.cosim.keep_alive().unwrap();
+    let params = optimiser_proc::workflow::WorkflowParams::from_job(&set.job);
+    let summary = {
+        let traj = set.trajectory.clone();
+        let mut wf = set.workflow(out, params);
+        if helpers > 0 {
+            let sets: Vec<(String, Connect<ipc_types::inproc::InprocTransport>)> = (0..helpers)
+                .map(|k| {
+                    let short = short.clone();
+                    let connect: Connect<ipc_types::inproc::InprocTransport> =
+                        Box::new(move || {
+                            let mut s =
+                                InprocSet::start(&short, "flexible", "dexel").map_err(|e| {
+                                    ipc_types::CosimError::Protocol {
+                                        peer: ipc_types::Role::Robot,
+                                        step: 0,
+                                        reason: e.to_string(),
+                                    }
+                                })?;
+                            s.cosim.keep_alive()?;
+                            Ok(s.into_cosim())
+                        });
+                    (format!("{}", k + 2), connect)
+                })
+                .collect();
+            wf.helpers = Some(HelperSets::spawn(sets).unwrap());
+        }
+        let initial = wf.initial(&traj).unwrap();
+        wf.compensated(&initial).unwrap();
+        wf.helpers = None;
+        serde_json::to_value(&wf.summary).unwrap()
+    };
+    set.finish().unwrap();
+    summary
+}
+
+/// Over the in-process transport: the short job accepts every ILC step at α = 1, so each speculative run of the
+/// two helpers is cancelled; the stages, runs and CSVs are those of one set.
+#[test]
+fn in_process_helper_sets_give_the_same_stages() {
+    let (a, b) = (scratch("sets-in0"), scratch("sets-in2"));
+    let one = inproc_stages(0, &a);
+    let three = inproc_stages(2, &b);
+    assert_eq!(one["stages"], three["stages"]);
+    assert_eq!(one["runs"], three["runs"]);
+    assert!(
+        one["runs"].as_array().unwrap().len() >= 2,
+        "{}",
+        one["runs"]
+    );
+    for f in ["run_initial.csv", "run_compensated.csv"] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
     }
 }
