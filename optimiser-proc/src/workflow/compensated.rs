@@ -156,9 +156,10 @@ impl<T: Transport> Workflow<'_, T> {
     /// α = 1 when `once`), each co-simulated as iteration `sims` + 1 of `stage` (its CSV kept) and passed to
     /// `tried` (its trajectory and samples), until one lowers `best`'s accumulated error or `sims` reaches
     /// `budget`. That run, or `None`. Without `shortcut`, helper process sets run the next steps' trials beside
-    /// the first ([`super::sets`]): the same trials are taken, in the same order. With `shortcut` (when nothing but the metrics of a trial is used) a trial
-    /// stops as soon as the stations it has passed already hold `best`'s accumulated error ([`super::runs`]: the
-    /// same decision as its whole run), or where it has rejoined the reference ([`super::resim::Join`]).
+    /// the first ([`super::sets`]): the same trials are taken, in the same order. With `shortcut` (when nothing
+    /// but the metrics of a trial is used) a trial stops as soon as the stations it has passed already hold
+    /// `best`'s accumulated error ([`super::runs`]: the same decision as its whole run), or where it has rejoined
+    /// the reference ([`super::resim::Join`]).
     #[allow(clippy::too_many_arguments)]
     fn line_search(
         &mut self,
