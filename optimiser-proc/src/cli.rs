@@ -8,6 +8,7 @@ use ipc_types::WaitConfig;
 use job::{Job, Stage};
 use optimiser_proc::compensation::CompensationMethod;
 use optimiser_proc::config::RunSettings;
+use optimiser_proc::workflow::sets::Speculate;
 
 /// Optimiser process of the virtual-machining co-simulation: plans the commanded trajectory of a job, streams
 /// setpoints to the robot, records the TCP error and milling forces every step, and writes the results.
@@ -101,6 +102,10 @@ pub struct RunArgs {
     /// every N.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=16))]
     pub jobs: u64,
+    /// With several sets, when a line search runs its next steps beside its first: `auto` on every search where
+    /// the machine has more cores than twice the sets, else only after a search rejected its α = 1; `always`.
+    #[arg(long, value_enum, default_value_t = Speculate::Auto)]
+    pub speculate: Speculate,
 }
 
 /// Subcommands.

@@ -13,7 +13,7 @@ use job::peer::{init_tracing, interrupt_flag};
 use job::{Job, JobSource, Stage};
 use optimiser_proc::config::RunSettings;
 use optimiser_proc::record::write_file;
-use optimiser_proc::workflow::sets::{Connect, HelperSets};
+use optimiser_proc::workflow::sets::{Connect, HelperSets, Speculate};
 use optimiser_proc::workflow::summary::{stages_table, window_study_table, Summary};
 use optimiser_proc::workflow::{checked_trajectory, prepare_trajectory, StageError, Workflow};
 use optimiser_proc::Cosim;
@@ -82,7 +82,7 @@ fn real_main(cli: Cli) -> i32 {
             };
             let settings = run.settings(&job);
             let job_file = src.file.clone();
-            let helpers = match helper_sets(&connect, run.jobs) {
+            let helpers = match helper_sets(&connect, run.jobs, run.speculate) {
                 Ok(h) => h,
                 Err(e) => {
                     let code = e.exit_code();
@@ -167,7 +167,11 @@ fn connect_set(c: &ConnectArgs) -> Result<(Job, JobSource, Trajectory, Cosim<Iox
 
 /// The helper process sets of `--jobs N` (prefixes P-2 … P-N), each joined by a thread of its own; `None` for
 /// one set. A failure names its set; a set whose peer refused or that never answered is told to stop.
-fn helper_sets(c: &ConnectArgs, jobs: u64) -> Result<Option<HelperSets>, StageError> {
+fn helper_sets(
+    c: &ConnectArgs,
+    jobs: u64,
+    speculate: Speculate,
+) -> Result<Option<HelperSets>, StageError> {
     if jobs < 2 {
         return Ok(None);
     }
@@ -195,7 +199,7 @@ fn helper_sets(c: &ConnectArgs, jobs: u64) -> Result<Option<HelperSets>, StageEr
             (name, connect)
         })
         .collect();
-    HelperSets::spawn(sets).map(Some)
+    HelperSets::spawn(sets, speculate).map(Some)
 }
 
 /// `check`: what each process found, then shut the set down.

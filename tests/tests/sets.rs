@@ -1,9 +1,9 @@
 //! Several process sets under one optimiser (issue 16, `scripts/cosim.sh --jobs N`,
-//! `optimiser_proc::workflow::sets`): the paper case's compensation stage — an accepted α = 1 step (the
-//! speculative α = ½ beside it cancelled) and a line search whose three steps are all rejected (two of them run
-//! at once) — gives byte-identical results with one and with two sets; a helper set's peer killed with -9 is
-//! named, the launcher exits 1 and no shared memory of either set remains; a bad `--jobs` exits 2; over the
-//! in-process transport, helper sets whose every speculative run is cancelled change nothing either.
+//! `optimiser_proc::workflow::sets`), every line search speculating (`--speculate always`): the paper case's
+//! compensation stage — a line search whose three steps are all rejected, two of them run at once — gives
+//! byte-identical results with one and with two sets; a helper set's peer killed with -9 is named, the launcher
+//! exits 1 and no shared memory of either set remains; a bad `--jobs` exits 2; over the in-process transport,
+//! helper sets whose every speculative run is cancelled (each α = 1 accepted) change nothing either.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -53,7 +53,12 @@ fn one_and_two_process_sets_give_identical_results() {
     for jobs in ["1", "2"] {
         let p = prefix(&format!("sets{jobs}x"));
         let out = scratch(&format!("sets{jobs}"));
-        let child = launcher(&p, &out, jobs, &["--quiet", "--until", "compensated"]);
+        let child = launcher(
+            &p,
+            &out,
+            jobs,
+            &["--quiet", "--until", "compensated", "--speculate", "always"],
+        );
         let (o, _) = wait_limit(child, LIMIT).unwrap();
         assert_eq!(code(&o), Some(0), "--jobs {jobs}: {}", stderr(&o));
         for q in [p.clone(), format!("{p}-2")] {
@@ -129,7 +134,7 @@ fn a_bad_jobs_value_exits_2() {
 /// The short job's initial and compensated stages in-process, with `helpers` helper sets (each an in-process set
 /// started in its helper thread); a keep-alive on the first set before the stages.
 fn inproc_stages(helpers: usize, out: &Path) -> serde_json::Value {
-    use optimiser_proc::workflow::sets::{Connect, HelperSets};
+    use optimiser_proc::workflow::sets::{Connect, HelperSets, Speculate};
     let short = job("tests/jobs/short.toml");
     let mut set = InprocSet::start(&short, "flexible", "dexel").unwrap();
     set.cosim.keep_alive().unwrap();
@@ -157,7 +162,7 @@ fn inproc_stages(helpers: usize, out: &Path) -> serde_json::Value {
                     (format!("{}", k + 2), connect)
                 })
                 .collect();
-            wf.helpers = Some(HelperSets::spawn(sets).unwrap());
+            wf.helpers = Some(HelperSets::spawn(sets, Speculate::Always).unwrap());
         }
         let initial = wf.initial(&traj).unwrap();
         wf.compensated(&initial).unwrap();

@@ -178,7 +178,7 @@ impl<T: Transport> Workflow<'_, T> {
         // With helper sets, the trials of a line search that runs them whole go several at a time
         // ([`super::sets`]); their results are taken in the order below, the ones never reached dropped.
         let helpers = match &self.helpers {
-            Some(h) if !shortcut => h.len(),
+            Some(h) if !shortcut => h.speculate(),
             _ => 0,
         };
         let mut next = 0;
@@ -210,6 +210,14 @@ impl<T: Transport> Workflow<'_, T> {
                         Trial::Done(Box::new(self.evaluate(traj, run, stage, *sims)?))
                     }
                 };
+                // (What the α = 1 step of a search of several steps gave decides the next search's helpers.)
+                let alpha1 = j == 0 && next == k && !once && !shortcut;
+                if let (Some(h), true) = (&mut self.helpers, alpha1) {
+                    h.last_rejected_first = match &trial {
+                        Trial::Done(sim) => sim.metrics.accumulated_error_mm2 >= before,
+                        Trial::Stopped { .. } => true,
+                    };
+                }
                 match trial {
                     Trial::Done(sim) => {
                         self.keep_run(&sim.files, &name)?;

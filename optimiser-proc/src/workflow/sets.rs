@@ -6,6 +6,9 @@
 //! dropping (and cancelling) the ones the sequence never reaches. So the stages, their co-simulations, logs and
 //! files are the same whatever N (`tests/tests/sets.rs`); only the wall time differs.
 //!
+//! On a machine with fewer cores than the sets' processes, a line search speculates only after an earlier one
+//! rejected its α = 1 ([`HelperSets::speculate`]).
+//!
 //! A helper runs each co-simulation from the initial state to its end (it holds no checkpoint of the first set:
 //! a checkpoint restored reproduces the unbroken run bit for bit, so its result is the first set's). While
 //! several sets run, their peers wait without spinning (`Control::shared`): on a machine with as many cores as
@@ -57,6 +60,23 @@ struct Helper {
 /// The helper sets of a workflow (module doc).
 pub struct HelperSets {
     sets: Vec<Helper>,
+    /// Whether the last line search that could try several steps rejected its α = 1: the next one then runs its
+    /// α = ½ (and ¼) beside it ([`HelperSets::speculate`]).
+    pub(super) last_rejected_first: bool,
+    /// Whether every line search speculates: `--speculate always`, or `auto` on a machine with a core for every
+    /// process of the sets (two a set) beside the optimiser's.
+    always: bool,
+}
+
+/// When a line search gives its next steps to the helper sets (`--speculate`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Speculate {
+    /// Always on a machine with more cores than twice the sets, else only after a line search rejected its
+    /// α = 1 ([`HelperSets::speculate`]).
+    #[default]
+    Auto,
+    /// Every line search.
+    Always,
 }
 
 /// How a helper thread joins its set: called in the thread (a transport's ports need not leave it).
@@ -78,6 +98,7 @@ impl HelperSets {
     /// connect. Returns once every one has answered its handshake, or the first failure named with its set.
     pub fn spawn<T: Transport + 'static>(
         sets: Vec<(String, Connect<T>)>,
+        speculate: Speculate,
     ) -> Result<Self, StageError> {
         let mut helpers = Vec::new();
         let mut ready = Vec::new();
@@ -101,7 +122,13 @@ impl HelperSets {
                 thread: Some(thread),
             });
         }
-        let mut me = Self { sets: helpers };
+        let n = helpers.len() + 1;
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let mut me = Self {
+            sets: helpers,
+            last_rejected_first: false,
+            always: speculate == Speculate::Always || cores > 2 * n,
+        };
         for (h, up) in ready.iter().enumerate() {
             let r = up.recv().unwrap_or_else(|_| {
                 Err(StageError::Sets(
@@ -119,6 +146,18 @@ impl HelperSets {
     /// Number of helper sets.
     pub fn len(&self) -> usize {
         self.sets.len()
+    }
+
+    /// How many helpers the next line search may give its next steps to. A speculative run costs nothing on a
+    /// machine with a core for every process (always, then); on fewer cores the sets wait without spinning, about
+    /// 1.5× slower a step (BENCHMARKS.md), so it pays only when it is used: then only after a line search of this
+    /// workflow rejected its α = 1. Which runs go where changes only the wall time, never a result.
+    pub fn speculate(&self) -> usize {
+        if self.always || self.last_rejected_first {
+            self.sets.len()
+        } else {
+            0
+        }
     }
 
     /// Whether there is none.
