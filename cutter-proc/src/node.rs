@@ -65,6 +65,9 @@ pub struct CutterLoop {
     pub check: JobCheck,
     /// Saved engines by checkpoint id ([`ipc_types::ControlKind::Save`]).
     pub checkpoints: std::collections::BTreeMap<u64, Box<dyn CutterEngine>>,
+    /// Whether the engine can be copied (asked once: a copy of the dexel stock is not free, and a helper set's
+    /// keep-alive asks for the Ready report again every few minutes).
+    copyable: std::cell::OnceCell<bool>,
 }
 
 impl CutterLoop {
@@ -74,6 +77,7 @@ impl CutterLoop {
             engine,
             check,
             checkpoints: Default::default(),
+            copyable: std::cell::OnceCell::new(),
         }
     }
 }
@@ -87,7 +91,9 @@ impl StepLoop for CutterLoop {
         ReadyReport {
             checked_samples: self.check.checked_samples,
             engagement: Some([e.s_in, e.s_out, e.max_depth_m]),
-            checkpoints: self.engine.snapshot().is_some(),
+            checkpoints: *self
+                .copyable
+                .get_or_init(|| self.engine.snapshot().is_some()),
             ..ReadyReport::default()
         }
     }
