@@ -117,7 +117,8 @@ fn step_txt(step: Option<u64>) -> String {
     step.map(|s| format!(" for step {s}")).unwrap_or_default()
 }
 
-fn liveness_txt(l: PeerLiveness) -> &'static str {
+/// How a peer's liveness reads in an error message.
+pub fn liveness_txt(l: PeerLiveness) -> &'static str {
     match l {
         PeerLiveness::Alive => "alive",
         PeerLiveness::Dead => "dead: process gone without cleanup",

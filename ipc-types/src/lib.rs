@@ -79,7 +79,9 @@ pub mod names;
 pub mod process;
 pub mod transport;
 
-pub use endpoint::{exit_code, refuse, serve, CosimError, Endpoint, Phase, StepLoop, WaitConfig};
+pub use endpoint::{
+    exit_code, liveness_txt, refuse, serve, CosimError, Endpoint, Phase, StepLoop, WaitConfig,
+};
 pub use messages::*;
 pub use names::{Channel, Role};
 pub use transport::{inproc, iox, Message, PeerLiveness, Transport, TransportError};

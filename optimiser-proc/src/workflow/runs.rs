@@ -19,6 +19,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use ipc_types::Transport;
+use nalgebra::Vector3;
 use trajectory::Trajectory;
 
 use job::Stage;
@@ -120,6 +121,40 @@ pub enum Trial {
     },
 }
 
+/// Setpoints with their nominal positions, from when each is sent until its step completes (the window ahead
+/// of the robot).
+pub(super) type Ahead =
+    std::cell::RefCell<std::collections::VecDeque<(ipc_types::Setpoint, Vector3<f64>)>>;
+
+/// Steps `at..end` of a run (one RunStart: from the initial state when `at` is 0, else continuing the peers'
+/// state), drawn from `setpoints`, each recorded into `sink` as it completes.
+pub(super) fn run_piece<T: Transport>(
+    cosim: &mut crate::cosim::Cosim<T>,
+    at: usize,
+    end: usize,
+    dt: f64,
+    setpoints: &mut impl Iterator<Item = (ipc_types::Setpoint, Vector3<f64>)>,
+    ahead: &Ahead,
+    sink: &mut RunSink,
+) -> Result<(), ipc_types::CosimError> {
+    cosim.run_from(
+        at as u64,
+        at == 0,
+        (end - at) as u64,
+        dt,
+        setpoints.by_ref().take(end - at).map(|(sp, nom)| {
+            ahead.borrow_mut().push_back((sp, nom));
+            sp
+        }),
+        |n, tcp, f| {
+            if let Some((sp, nom)) = ahead.borrow_mut().pop_front() {
+                sink.step(n as usize, &sp, &nom, tcp, f);
+            }
+        },
+    )?;
+    Ok(())
+}
+
 /// Pieces of a run that may be stopped: about this many per run, of at least [`MIN_PIECE`] steps.
 const PIECES: usize = 100;
 const MIN_PIECE: usize = 500;
@@ -189,27 +224,13 @@ impl<T: Transport> Workflow<'_, T> {
         ends.dedup();
         // Each setpoint with its nominal position, from when it is sent until its step completes (the window
         // ahead of the robot).
-        let ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
+        let ahead: Ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
         let t0 = Instant::now();
         let (mut at, mut stopped, mut joined) = (first, None, None);
         // No splice before this step of the reference: the last of a later cut through the re-simulated part.
         let mut blocked_until: Option<usize> = None;
         for end in ends {
-            self.cosim.run_from(
-                at as u64,
-                at == 0,
-                (end - at) as u64,
-                dt,
-                setpoints.by_ref().take(end - at).map(|(sp, nom)| {
-                    ahead.borrow_mut().push_back((sp, nom));
-                    sp
-                }),
-                |n, tcp, f| {
-                    if let Some((sp, nom)) = ahead.borrow_mut().pop_front() {
-                        sink.step(n as usize, &sp, &nom, tcp, f);
-                    }
-                },
-            )?;
+            run_piece(self.cosim, at, end, dt, &mut setpoints, &ahead, &mut sink)?;
             at = end;
             for (_, id) in save.iter().filter(|(k, _)| *k == at) {
                 self.cosim.save(*id)?;

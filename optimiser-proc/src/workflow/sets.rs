@@ -124,7 +124,7 @@ impl HelperSets {
         }
         let n = helpers.len() + 1;
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-        let mut me = Self {
+        let me = Self {
             sets: helpers,
             last_rejected_first: false,
             always: speculate == Speculate::Always || cores > 2 * n,
@@ -139,7 +139,6 @@ impl HelperSets {
                 return Err(me.named(h, e));
             }
         }
-        me.sets.iter_mut().for_each(|h| h.busy = false);
         Ok(me)
     }
 
@@ -329,10 +328,7 @@ fn idle_check<T: Transport>(cosim: &mut Cosim<T>, idle: &mut Instant) -> Option<
                 peer,
                 what: "its next run",
                 step: None,
-                liveness: match l {
-                    ipc_types::PeerLiveness::Dead => "dead: process gone without cleanup",
-                    _ => "absent: process exited",
-                },
+                liveness: ipc_types::liveness_txt(l),
             });
         }
     }
@@ -356,7 +352,8 @@ fn run<T: Transport>(
     let mut sink =
         RunSink::create(req.files, steps, req.record_every, req.spindle_speed).map_err(io)?;
     let piece = (steps / PIECES).max(MIN_PIECE);
-    let ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
+    let ahead: super::runs::Ahead =
+        std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
     let t0 = Instant::now();
     let mut at = 0;
     while at < steps {
@@ -364,21 +361,7 @@ fn run<T: Transport>(
             return Ok(None);
         }
         let end = (at + piece).min(steps);
-        cosim.run_from(
-            at as u64,
-            at == 0,
-            (end - at) as u64,
-            req.dt,
-            setpoints.by_ref().take(end - at).map(|(sp, nom)| {
-                ahead.borrow_mut().push_back((sp, nom));
-                sp
-            }),
-            |n, tcp, f| {
-                if let Some((sp, nom)) = ahead.borrow_mut().pop_front() {
-                    sink.step(n as usize, &sp, &nom, tcp, f);
-                }
-            },
-        )?;
+        super::runs::run_piece(cosim, at, end, req.dt, &mut setpoints, &ahead, &mut sink)?;
         at = end;
     }
     let wall_s = t0.elapsed().as_secs_f64();
