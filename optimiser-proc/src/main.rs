@@ -256,6 +256,14 @@ fn run_stages<T: ipc_types::Transport>(
     let out = &run.out;
     let mut wf = Workflow::new(cosim, job_file, job, out, params);
     wf.helpers = helpers;
+    wf.feedrate = if windows.len() > 1 {
+        windows
+            .iter()
+            .map(|w| optimiser_proc::workflow::optimised::FeedrateParams { window: *w, ..fp })
+            .collect()
+    } else {
+        vec![fp]
+    };
     // A bar over the co-simulations, up to the most the stages may run, with one line per co-simulation
     // above it.
     let most = settings.most_runs();
@@ -301,6 +309,7 @@ fn run_stages<T: ipc_types::Transport>(
         }
     });
     bar.set_message("initial run");
+    tracing::debug!("workflow started");
     let initial = wf.initial(traj)?;
     let mut shown = vec![(Stage::Initial, initial.clone())];
     if params.compensate {
@@ -321,6 +330,7 @@ fn run_stages<T: ipc_types::Transport>(
     // The corrected program, once a correction stage ran.
     if let [_, .., (stage, last)] = shown.as_slice() {
         wf.export(*stage, last)?;
+        tracing::debug!("export done");
     }
     // (The figures were drawn after each stage.)
     wf.write_summary()?;

@@ -147,38 +147,61 @@ pub fn plot_spindle_power(
     render(path_stem, SIZE, &chart)
 }
 
-/// Spindle torque and power over time of each stage's run, read back from the stages' run CSVs (`runs`: stage
-/// name and run CSV path; at most `max_rows` rows of each, [`crate::record::read_run_csv`]): writes
+/// The spindle torque and power over time of one run, read back from its run CSV (at most `max_rows` rows,
+/// [`crate::record::read_run_columns`]) and reduced to at most `max_points` points each by the minimum and the
+/// maximum of each of `max_points / 2` equal groups of rows ([`min_max`]), so the tooth-by-tooth peaks stay in
+/// the figure (a plain every-k-th decimation aliases the tooth frequency). A CSV that cannot be read is
+/// [`PlotError::InvalidInput`] at its file and line.
+pub fn read_spindle_series(
+    csv: &Path,
+    max_rows: usize,
+    max_points: usize,
+) -> Result<[Vec<(f64, f64)>; 2], PlotError> {
+    let cols = crate::record::read_run_columns(
+        csv,
+        &["t_s", "spindle_torque_nm", "spindle_power_w"],
+        max_rows,
+    )
+    .map_err(|message| PlotError::InvalidInput {
+        path: csv.to_path_buf(),
+        message,
+    })?;
+    let series = |j: usize| -> Vec<(f64, f64)> {
+        let pts: Vec<(f64, f64)> = cols[0].iter().copied().zip(cols[j].iter().copied()).collect();
+        min_max(&pts, max_points)
+    };
+    Ok([series(1), series(2)])
+}
+
 /// `spindle_torque.{svg,png}` ([`plot_spindle_torque`]) and `spindle_power.{svg,png}` ([`plot_spindle_power`])
-/// into `dir`. Each series is reduced to at most `max_points` points by the minimum and the maximum of each of
-/// `max_points / 2` equal groups of rows, so the tooth-by-tooth peaks stay in the figure (a plain every-k-th
-/// decimation aliases the tooth frequency). A CSV that cannot be read is [`PlotError::InvalidInput`] at its
-/// file and line.
+/// in `dir`, from each stage's (name, [torque, power]) series ([`read_spindle_series`]).
+pub fn plot_spindle_series(
+    dir: &Path,
+    runs: &[(&str, &[Vec<(f64, f64)>; 2])],
+) -> Result<[PlotFiles; 2], PlotError> {
+    let t: Vec<(&str, &[(f64, f64)])> = runs.iter().map(|(n, v)| (*n, v[0].as_slice())).collect();
+    let p: Vec<(&str, &[(f64, f64)])> = runs.iter().map(|(n, v)| (*n, v[1].as_slice())).collect();
+    Ok([
+        plot_spindle_torque(&dir.join("spindle_torque"), &t)?,
+        plot_spindle_power(&dir.join("spindle_power"), &p)?,
+    ])
+}
+
+/// Spindle torque and power over time of each stage's run, read back from the stages' run CSVs (`runs`: stage
+/// name and run CSV path; [`read_spindle_series`] with `max_rows` and `max_points`), drawn by
+/// [`plot_spindle_series`].
 pub fn plot_spindle_load(
     dir: &Path,
     runs: &[(&str, &Path)],
     max_rows: usize,
     max_points: usize,
 ) -> Result<[PlotFiles; 2], PlotError> {
-    let mut torque = Vec::with_capacity(runs.len());
-    let mut power = Vec::with_capacity(runs.len());
-    for (name, csv) in runs {
-        let recs = crate::record::read_run_csv(csv, max_rows).map_err(|message| {
-            PlotError::InvalidInput {
-                path: csv.to_path_buf(),
-                message,
-            }
-        })?;
-        let [t, p] = crate::outputs::report::spindle_series(&recs);
-        torque.push((*name, min_max(&t, max_points)));
-        power.push((*name, min_max(&p, max_points)));
-    }
-    let t: Vec<(&str, &[(f64, f64)])> = torque.iter().map(|(n, v)| (*n, v.as_slice())).collect();
-    let p: Vec<(&str, &[(f64, f64)])> = power.iter().map(|(n, v)| (*n, v.as_slice())).collect();
-    Ok([
-        plot_spindle_torque(&dir.join("spindle_torque"), &t)?,
-        plot_spindle_power(&dir.join("spindle_power"), &p)?,
-    ])
+    let series = runs
+        .iter()
+        .map(|(n, csv)| Ok((*n, read_spindle_series(csv, max_rows, max_points)?)))
+        .collect::<Result<Vec<_>, PlotError>>()?;
+    let refs: Vec<(&str, &[Vec<(f64, f64)>; 2])> = series.iter().map(|(n, v)| (*n, v)).collect();
+    plot_spindle_series(dir, &refs)
 }
 
 /// At most `max_points` points of a time series (x ascending): the minimum and the maximum of each of

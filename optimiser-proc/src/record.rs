@@ -410,9 +410,14 @@ fn copy_rows_from(
     Ok(())
 }
 
-/// Read a run CSV back ([`RUN_COLUMNS`]): every `k`-th row with k = ⌈rows / max_rows⌉ (all of them when
-/// `max_rows` ≥ the row count), and the last row. Errors name the file and line.
-pub fn read_run_csv(path: &Path, max_rows: usize) -> Result<Vec<StepRecord>, String> {
+/// Walk the rows of a run CSV ([`RUN_COLUMNS`]): every `k`-th row with k = ⌈rows / max_rows⌉ (all of them
+/// when `max_rows` ≥ the row count) and the last row, each passed to `row` with its line number; returns the
+/// number of rows passed. Errors name the file and line.
+fn walk_run_csv(
+    path: &Path,
+    max_rows: usize,
+    mut row: impl FnMut(usize, &str) -> Result<(), String>,
+) -> Result<usize, String> {
     let open = || {
         std::fs::File::open(path)
             .map(std::io::BufReader::new)
@@ -420,7 +425,6 @@ pub fn read_run_csv(path: &Path, max_rows: usize) -> Result<Vec<StepRecord>, Str
     };
     let rows = open()?.lines().count().saturating_sub(1);
     let k = rows.div_ceil(max_rows.max(1)).max(1);
-    let mut out = Vec::with_capacity(rows / k + 1);
     let mut lines = open()?.lines();
     let head = lines
         .next()
@@ -432,22 +436,33 @@ pub fn read_run_csv(path: &Path, max_rows: usize) -> Result<Vec<StepRecord>, Str
             path.display()
         ));
     }
-    let n_cols = RUN_COLUMNS.split(',').count();
+    let mut n = 0;
     for (i, l) in lines.enumerate() {
         if !(i.is_multiple_of(k) || i + 1 == rows) {
             continue;
         }
         let l = l.map_err(|e| format!("{}:{}: {e}", path.display(), i + 2))?;
+        row(i + 2, &l)?;
+        n += 1;
+    }
+    Ok(n)
+}
+
+/// Read a run CSV back ([`RUN_COLUMNS`]): every `k`-th row with k = ⌈rows / max_rows⌉ (all of them when
+/// `max_rows` ≥ the row count), and the last row. Errors name the file and line.
+pub fn read_run_csv(path: &Path, max_rows: usize) -> Result<Vec<StepRecord>, String> {
+    let n_cols = RUN_COLUMNS.split(',').count();
+    let mut out = Vec::new();
+    walk_run_csv(path, max_rows, |line, l| {
         let v: Vec<f64> = l
             .split(',')
             .map(|x| x.trim().parse::<f64>())
             .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}:{}: {e}", path.display(), i + 2))?;
+            .map_err(|e| format!("{}:{line}: {e}", path.display()))?;
         if v.len() != n_cols {
             return Err(format!(
-                "{}:{}: {} fields, expected {n_cols}",
+                "{}:{line}: {} fields, expected {n_cols}",
                 path.display(),
-                i + 2,
                 v.len()
             ));
         }
@@ -466,7 +481,46 @@ pub fn read_run_csv(path: &Path, max_rows: usize) -> Result<Vec<StepRecord>, Str
             spindle_torque: v[22],
             spindle_power: v[23],
         });
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// The columns `names` ([`RUN_COLUMNS`] names) of a run CSV, rows taken as [`read_run_csv`] takes them: one
+/// vector per name. Only those fields are parsed (the figures' read-back); the row's field count is checked.
+pub fn read_run_columns(
+    path: &Path,
+    names: &[&str],
+    max_rows: usize,
+) -> Result<Vec<Vec<f64>>, String> {
+    let all: Vec<&str> = RUN_COLUMNS.split(',').collect();
+    let mut idx = Vec::with_capacity(names.len());
+    for n in names {
+        match all.iter().position(|c| c == n) {
+            Some(i) => idx.push(i),
+            None => return Err(format!("{}: no run CSV column {n:?}", path.display())),
+        }
     }
+    let mut out = vec![Vec::new(); names.len()];
+    walk_run_csv(path, max_rows, |line, l| {
+        let fields: Vec<&str> = l.split(',').collect();
+        if fields.len() != all.len() {
+            return Err(format!(
+                "{}:{line}: {} fields, expected {}",
+                path.display(),
+                fields.len(),
+                all.len()
+            ));
+        }
+        for (o, i) in out.iter_mut().zip(&idx) {
+            let v = fields[*i]
+                .trim()
+                .parse::<f64>()
+                .map_err(|e| format!("{}:{line}: {e}", path.display()))?;
+            o.push(v);
+        }
+        Ok(())
+    })?;
     Ok(out)
 }
 

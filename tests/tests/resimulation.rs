@@ -27,7 +27,7 @@ fn a_run_resumed_from_a_checkpoint_is_the_full_run() {
         // Checkpoints before the change, and one after it (not usable by this run).
         let k = k0 - 150;
         wf.set_reference(&initial, &[k / 2, k, k0 + 300]).unwrap();
-        let (c, id, _) = wf
+        let (c, id, _, _) = wf
             .resume_point(&changed)
             .unwrap()
             .expect("a checkpoint applies");

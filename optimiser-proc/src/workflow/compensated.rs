@@ -20,6 +20,20 @@ use super::{Simulated, StageError, Workflow};
 /// Ridge of the norm-optimal update relative to the operator's mean squared column norm ([`crate::ilc`]).
 const ILC_RHO: f64 = 1e-3;
 
+/// Which trials of a line search may stop before their end ([`super::runs`]: as soon as the stations a trial
+/// has passed already hold `best`'s accumulated error — the same decision as its whole run — or where it has
+/// rejoined the reference, [`super::resim::Join`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Shortcut {
+    /// Every trial, stopped or spliced (only the metrics of a trial are used: the feedrate stage's
+    /// re-compensation); no helper sets.
+    All,
+    /// With `true`, the last trial the search runs may stop (not splice): one whose run nothing uses if it is
+    /// rejected. The others run whole; helper process sets run the next steps' trials beside the first
+    /// ([`super::sets`]): the same trials are taken, in the same order.
+    Last(bool),
+}
+
 impl<T: Transport> Workflow<'_, T> {
     /// Mirroring iterations from `start` (already simulated); returns the best iterate. `sections`, when given,
     /// restricts the node updates to those s-ranges. Each iterate's records go to `run_<stage>_<it>.csv`.
@@ -119,15 +133,17 @@ impl<T: Transport> Workflow<'_, T> {
                 None => mirror_step,
             };
             let before = best.metrics.accumulated_error_mm2;
-            // A failed mirroring step is not shortened: a model is identified from its run first.
+            // The identification takes the whole of every run's signals: no shortcut. Only the last trial
+            // the stage runs if it is rejected (the last step of a model's search, or the budget's last) may
+            // stop as soon as it cannot be accepted, when the feedrate stage will not use the model.
+            let stop_last = (from_model || sims + 1 >= budget) && !self.model_needed(&best)?;
             let found = self.line_search(
                 &best,
                 &base,
                 &step,
                 stage,
                 !from_model,
-                // (The identification takes the whole of every run's signals: no shortcut.)
-                false,
+                Shortcut::Last(stop_last),
                 &mut sims,
                 budget,
                 |traj, samples| {
@@ -147,19 +163,21 @@ impl<T: Transport> Workflow<'_, T> {
                 break;
             }
         }
-        let pairs: Vec<(&Signals, &Signals)> = runs.windows(2).map(|w| (&w[0], &w[1])).collect();
-        self.ilc_model = ilc::identify(&pairs, n_taps).filter(ilc::Fir::usable);
+        // (A run the stage stopped is only ever its last: then the model is not needed.)
+        self.ilc_model = if self.model_needed(&best)? {
+            let pairs: Vec<(&Signals, &Signals)> =
+                runs.windows(2).map(|w| (&w[0], &w[1])).collect();
+            ilc::identify(&pairs, n_taps).filter(ilc::Fir::usable)
+        } else {
+            None
+        };
         Ok(best)
     }
 
     /// The line search of an ILC iteration: δ = `base` + α·`step` from `best`'s trajectory at α = 1, ½, ¼ (only
     /// α = 1 when `once`), each co-simulated as iteration `sims` + 1 of `stage` (its CSV kept) and passed to
     /// `tried` (its trajectory and samples), until one lowers `best`'s accumulated error or `sims` reaches
-    /// `budget`. That run, or `None`. Without `shortcut`, helper process sets run the next steps' trials beside
-    /// the first ([`super::sets`]): the same trials are taken, in the same order. With `shortcut` (when nothing
-    /// but the metrics of a trial is used) a trial stops as soon as the stations it has passed already hold
-    /// `best`'s accumulated error ([`super::runs`]: the same decision as its whole run), or where it has rejoined
-    /// the reference ([`super::resim::Join`]).
+    /// `budget`. That run, or `None`. What may stop before its end: [`Shortcut`].
     #[allow(clippy::too_many_arguments)]
     fn line_search(
         &mut self,
@@ -168,22 +186,31 @@ impl<T: Transport> Workflow<'_, T> {
         step: &[Vector3<f64>],
         stage: Stage,
         once: bool,
-        shortcut: bool,
+        shortcut: Shortcut,
         sims: &mut usize,
         budget: usize,
         mut tried: impl FnMut(&trajectory::Trajectory, &[ErrorSample]),
     ) -> Result<Option<Simulated>, StageError> {
         let before = best.metrics.accumulated_error_mm2;
         let alphas: &[f64] = if once { &[1.0] } else { &[1.0, 0.5, 0.25] };
+        let all = shortcut == Shortcut::All;
+        // The one trial that may stop with `Shortcut::Last(true)`: the last this search runs.
+        let last = alphas.len().min(budget.saturating_sub(*sims)).saturating_sub(1);
+        let stops = |j: usize| all || (shortcut == Shortcut::Last(true) && j == last);
         // With helper sets, the trials of a line search that runs them whole go several at a time
         // ([`super::sets`]); their results are taken in the order below, the ones never reached dropped.
         let helpers = match &self.helpers {
-            Some(h) if !shortcut => h.speculate(),
+            Some(h) if !all => h.speculate(),
             _ => 0,
         };
         let mut next = 0;
         while next < alphas.len() && *sims < budget {
-            let k = (alphas.len() - next).min(budget - *sims).min(1 + helpers);
+            let mut k = (alphas.len() - next).min(budget - *sims).min(1 + helpers);
+            // A trial that may stop runs on the first set, first of its batch (a helper runs it whole): where
+            // it stops does not depend on the number of sets.
+            if let Some(j) = (next + 1..next + k).find(|j| stops(*j)) {
+                k = j - next;
+            }
             let mut trajs = Vec::with_capacity(k);
             for alpha in &alphas[next..next + k] {
                 let mut traj = best.trajectory.clone();
@@ -195,8 +222,8 @@ impl<T: Transport> Workflow<'_, T> {
                 self.submit(h - 1, traj)?;
             }
             self.cosim.set_shared(k > 1);
-            let bound = shortcut.then_some(before);
-            let first = self.trial(&trajs[0], stage, *sims + 1, bound, shortcut);
+            let bound = stops(next - k).then_some(before);
+            let first = self.trial(&trajs[0], stage, *sims + 1, bound, all);
             self.cosim.set_shared(false);
             // (On a failure the helpers still running are cancelled with the workflow.)
             let mut first = Some(first?);
@@ -211,7 +238,7 @@ impl<T: Transport> Workflow<'_, T> {
                     }
                 };
                 // (What the α = 1 step of a search of several steps gave decides the next search's helpers.)
-                let alpha1 = j == 0 && next == k && !once && !shortcut;
+                let alpha1 = j == 0 && next == k && !once && !all;
                 if let (Some(h), true) = (&mut self.helpers, alpha1) {
                     h.last_rejected_first = match &trial {
                         Trial::Done(sim) => sim.metrics.accumulated_error_mm2 >= before,
@@ -279,7 +306,7 @@ impl<T: Transport> Workflow<'_, T> {
                 &step,
                 stage,
                 false,
-                true,
+                Shortcut::All,
                 &mut sims,
                 budget,
                 |_, _| {},

@@ -114,6 +114,7 @@ impl<T: Transport> Workflow<'_, T> {
         let p = self.out.join("final_tcp.csv");
         crate::record::RunFiles::keep_as(&sim.files.tcp_csv, &p).map_err(|e| io_err(&p, e))?;
         self.wrote(&[&p]);
+        tracing::debug!("corrected program and setpoints written");
         self.write_report(sim)
     }
 

@@ -69,6 +69,7 @@ impl<T: Transport> Workflow<'_, T> {
             self.reference = Some(resim::Reference {
                 sim: sim.clone(),
                 steps: save.iter().map(|(k, _)| *k).collect(),
+                lazy: None,
             });
         }
         let n = sim.metrics.sections.len();

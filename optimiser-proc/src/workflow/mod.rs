@@ -222,11 +222,17 @@ pub struct Workflow<'a, T: Transport> {
     pub reference: Option<resim::Reference>,
     /// Helper process sets (`--jobs N`, [`sets`]): none by default.
     pub helpers: Option<sets::HelperSets>,
+    /// The spindle series of the finished stages' runs, by run CSV (read back once for all the figures drawn
+    /// after the stages, [`crate::plots::read_spindle_series`]).
+    spindle: std::cell::RefCell<Vec<(PathBuf, Arc<[Vec<(f64, f64)>; 2]>)>>,
+    /// The feedrate stage runs that follow the compensation (one per moving-average window): with them the
+    /// compensation stage knows whether its ILC model will be used ([`Self::model_needed`]). Empty: unknown.
+    pub feedrate: Vec<optimised::FeedrateParams>,
 }
 
 /// Points of one curve of a figure at most (a long run's curve keeps the largest value of each run of k
-/// consecutive points).
-const MAX_PLOT_POINTS: usize = 100_000;
+/// consecutive points): about 16 per pixel column of the figures, so the PNG is drawn as from every point.
+const MAX_PLOT_POINTS: usize = 20_000;
 
 /// `pts` thinned to at most `max` points: of each run of k = ⌈n / max⌉ consecutive points, the one of largest
 /// value (the peaks of an error curve stay visible).
@@ -319,6 +325,8 @@ impl<'a, T: Transport> Workflow<'a, T> {
             next_run: 1,
             reference: None,
             helpers: None,
+            spindle: Default::default(),
+            feedrate: Vec::new(),
         }
     }
 
@@ -536,13 +544,29 @@ impl<'a, T: Transport> Workflow<'a, T> {
             feeds.iter().map(|(n, p)| (*n, p.as_slice())).collect();
         let stem = self.out.join("speed_profile");
         files.push(crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?);
-        let runs: Vec<(&str, &Path)> = sims
-            .iter()
-            .map(|(n, s)| (n.name(), s.files.run_csv.as_path()))
-            .collect();
-        let spindle =
-            crate::plots::plot_spindle_load(&self.out, &runs, MAX_READ_ROWS, MAX_PLOT_POINTS)
-                .map_err(|e| io_err(&self.out, e))?;
+        let spindle = {
+            let mut cache = self.spindle.borrow_mut();
+            cache.retain(|(p, _)| sims.iter().any(|(_, s)| s.files.run_csv == *p));
+            let mut runs = Vec::with_capacity(sims.len());
+            for (n, s) in sims {
+                let csv = &s.files.run_csv;
+                let series = match cache.iter().find(|(p, _)| p == csv) {
+                    Some((_, v)) => v.clone(),
+                    None => {
+                        let v = Arc::new(
+                            crate::plots::read_spindle_series(csv, MAX_READ_ROWS, MAX_PLOT_POINTS)
+                                .map_err(|e| io_err(csv, e))?,
+                        );
+                        cache.push((csv.clone(), v.clone()));
+                        v
+                    }
+                };
+                runs.push((n.name(), series));
+            }
+            let refs: Vec<(&str, &[Vec<(f64, f64)>; 2])> =
+                runs.iter().map(|(n, v)| (*n, &**v)).collect();
+            crate::plots::plot_spindle_series(&self.out, &refs).map_err(|e| io_err(&self.out, e))?
+        };
         files.extend(spindle);
         Ok(files)
     }

@@ -13,7 +13,7 @@ use job::Stage;
 
 use crate::feedrate::{
     centred_moving_average, minimise, troubled_sections, FeedrateError, NelderMeadParams,
-    OptimiseError, TroubledAreaParams,
+    OptimiseError, TroubledAreaParams, TroubledSection,
 };
 
 use crate::compensation::CompensationMethod;
@@ -62,14 +62,14 @@ impl Default for FeedrateParams {
 }
 
 impl<T: Transport> Workflow<'_, T> {
-    /// Stage 3: local LSPB levels on the troubled areas of the compensated run, chosen by bounded Nelder–Mead on
-    /// the accumulated error after re-compensating the sections at each evaluation (paper Fig. 2). The report
-    /// goes to `summary.feedrate`.
-    pub fn optimised(
-        &mut self,
+    /// The troubled areas of `compensated` (paper §2.2: where the moving-averaged error exceeds the threshold,
+    /// inside the cutting sections and off the profile's transitions), with the ranges they were looked for in
+    /// (each cutting section's stations, else the run's cutting range).
+    pub(super) fn troubled(
+        &self,
         compensated: &Simulated,
         fp: &FeedrateParams,
-    ) -> Result<Simulated, StageError> {
+    ) -> Result<(Vec<(f64, f64)>, Vec<TroubledSection>), StageError> {
         let recs = &compensated.samples;
         let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
         let s: Vec<f64> = recs.iter().map(|r| r.s).collect();
@@ -116,6 +116,36 @@ impl<T: Transport> Workflow<'_, T> {
                 sections.extend(troubled_sections(&s, &avg, [lo, b], &fp.troubled).map_err(fe)?);
             }
         }
+        Ok((ranges, sections))
+    }
+
+    /// Whether the feedrate stage will use the ILC model of the compensation stage when `best` ends that
+    /// stage: when it runs ([`super::WorkflowParams::optimise`]) and one of its planned runs ([`Workflow::feedrate`])
+    /// finds a troubled area on `best`. Without a plan, it may.
+    pub(super) fn model_needed(&self, best: &Simulated) -> Result<bool, StageError> {
+        if !self.params.optimise {
+            return Ok(false);
+        }
+        if self.feedrate.is_empty() {
+            return Ok(true);
+        }
+        for fp in &self.feedrate {
+            if !self.troubled(best, fp)?.1.is_empty() {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    /// Stage 3: local LSPB levels on the troubled areas of the compensated run, chosen by bounded Nelder–Mead on
+    /// the accumulated error after re-compensating the sections at each evaluation (paper Fig. 2). The report
+    /// goes to `summary.feedrate`.
+    pub fn optimised(
+        &mut self,
+        compensated: &Simulated,
+        fp: &FeedrateParams,
+    ) -> Result<Simulated, StageError> {
+        let (ranges, sections) = self.troubled(compensated, fp)?;
         let v = self.job.feed_rate();
         let mut report = FeedrateReport {
             sections: sections

@@ -50,6 +50,11 @@ pub struct Reference {
     /// Steps (ascending) before which a checkpoint was saved: checkpoint `i + 1` holds the state that starts
     /// step `steps[i]`.
     pub steps: Vec<usize>,
+    /// A checkpoint saved by a later run on its way (id [`LAZY_ID`]): the state that starts this step, where
+    /// that run's first setpoint differed from the reference's — the reference's own state there, its
+    /// setpoints being the same up to it. Later runs that differ no earlier start there; the next such save
+    /// replaces it.
+    pub lazy: Option<usize>,
 }
 
 /// The first step whose setpoint differs between the two trajectories at `dt` (`None`: the same setpoints and
@@ -102,6 +107,7 @@ impl<T: Transport> Workflow<'_, T> {
         self.reference = Some(Reference {
             sim: sim.clone(),
             steps: at,
+            lazy: None,
         });
         Ok(())
     }
@@ -143,24 +149,28 @@ impl<T: Transport> Workflow<'_, T> {
     }
 
     /// Where a run of `traj` may start instead of step 0: the last checkpoint of the reference at or before
-    /// the first setpoint that differs from the reference's — its step, its id, and the reference.
+    /// the first setpoint that differs from the reference's — its step, its id, the reference, and that first
+    /// differing step (the reference's length when none differs).
     pub fn resume_point(
         &self,
         traj: &Trajectory,
-    ) -> Result<Option<(usize, u64, Reference)>, StageError> {
+    ) -> Result<Option<(usize, u64, Reference, usize)>, StageError> {
         let Some(r) = &self.reference else {
             return Ok(None);
         };
         let k0 = first_difference(&r.sim.trajectory, traj, self.job.dt())?
             .unwrap_or(r.sim.samples.len());
-        Ok(r.steps
-            .iter()
-            .enumerate()
-            .rev()
-            .find(|(_, k)| **k <= k0)
-            .map(|(i, k)| (*k, i as u64 + 1, r.clone())))
+        let saved = r.steps.iter().enumerate().map(|(i, k)| (*k, i as u64 + 1));
+        Ok(saved
+            .chain(r.lazy.map(|k| (k, LAZY_ID)))
+            .filter(|(k, _)| *k <= k0)
+            .max_by_key(|(k, _)| *k)
+            .map(|(k, id)| (k, id, r.clone(), k0)))
     }
 }
+
+/// The checkpoint id of [`Reference::lazy`] (the ids of [`Reference::steps`] count from 1).
+pub const LAZY_ID: u64 = u64::MAX;
 
 /// The rejoin tolerance (m) where a cut remains after the splice: a run has rejoined its reference when its
 /// error stays this close to the reference's over [`REJOIN_WINDOW`], and the reference does not cut again near

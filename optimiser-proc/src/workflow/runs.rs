@@ -182,26 +182,33 @@ impl<T: Transport> Workflow<'_, T> {
         // From the reference's last checkpoint before the first setpoint that differs from its, with its records
         // up to there ([`resim`]); else from the initial state.
         let resume = self.resume_point(traj)?;
-        let first = match &resume {
-            Some((c, id, r)) => {
+        let (first, k0) = match &resume {
+            Some((c, id, r, k0)) => {
                 sink.prefill(&r.sim.samples, &r.sim.files, *c, r.sim.samples.len())
                     .map_err(resim::copy_err)?;
                 self.cosim.restore(*id)?;
-                *c
+                (*c, Some(*k0))
             }
-            None => 0,
+            None => (0, None),
         };
         if first > 0 {
             setpoints.nth(first - 1);
         }
         let shortcuts = self.params.checkpoints;
+        // Far enough after the checkpoint, the first setpoint that differs from the reference's gets a
+        // checkpoint of its own for the next runs ([`resim::Reference::lazy`]).
+        let lazy = k0.filter(|k| {
+            *k >= first + MIN_PIECE
+                && *k < steps
+                && self.reference.as_ref().is_some_and(|r| r.lazy != Some(*k))
+        });
         let save: Vec<(usize, u64)> = if shortcuts && self.cosim.checkpoints() {
             plan.save.clone()
         } else {
             Vec::new()
         };
         let stop_at = plan.stop_at_mm2.filter(|_| shortcuts);
-        let mut ends: Vec<usize> = save.iter().map(|(k, _)| *k).collect();
+        let mut ends: Vec<usize> = save.iter().map(|(k, _)| *k).chain(lazy).collect();
         let mut scan = StopScan::new(steps);
         if stop_at.is_some() {
             ends.extend((scan.grid..steps).step_by(scan.grid));
@@ -225,6 +232,7 @@ impl<T: Transport> Workflow<'_, T> {
         // Each setpoint with its nominal position, from when it is sent until its step completes (the window
         // ahead of the robot).
         let ahead: Ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
+        tracing::debug!(first, "co-simulation starts");
         let t0 = Instant::now();
         let (mut at, mut stopped, mut joined) = (first, None, None);
         // No splice before this step of the reference: the last of a later cut through the re-simulated part.
@@ -234,6 +242,13 @@ impl<T: Transport> Workflow<'_, T> {
             at = end;
             for (_, id) in save.iter().filter(|(k, _)| *k == at) {
                 self.cosim.save(*id)?;
+            }
+            if lazy == Some(at) {
+                self.cosim.save(resim::LAZY_ID)?;
+                if let Some(r) = &mut self.reference {
+                    r.lazy = Some(at);
+                }
+                tracing::debug!(step = at, "checkpoint at the first changed setpoint");
             }
             if let Some(bound) = stop_at {
                 let sections = self.sections.as_deref();
