@@ -147,6 +147,9 @@ pub fn plot_spindle_power(
     render(path_stem, SIZE, &chart)
 }
 
+/// The spindle torque and the spindle power of a run over time: (t s, τ N·m) and (t s, P W) points.
+pub type SpindleSeries = [Vec<(f64, f64)>; 2];
+
 /// The spindle torque and power over time of one run, read back from its run CSV (at most `max_rows` rows,
 /// [`crate::record::read_run_columns`]) and reduced to at most `max_points` points each by the minimum and the
 /// maximum of each of `max_points / 2` equal groups of rows ([`min_max`]), so the tooth-by-tooth peaks stay in
@@ -156,7 +159,7 @@ pub fn read_spindle_series(
     csv: &Path,
     max_rows: usize,
     max_points: usize,
-) -> Result<[Vec<(f64, f64)>; 2], PlotError> {
+) -> Result<SpindleSeries, PlotError> {
     let cols = crate::record::read_run_columns(
         csv,
         &["t_s", "spindle_torque_nm", "spindle_power_w"],
@@ -167,7 +170,11 @@ pub fn read_spindle_series(
         message,
     })?;
     let series = |j: usize| -> Vec<(f64, f64)> {
-        let pts: Vec<(f64, f64)> = cols[0].iter().copied().zip(cols[j].iter().copied()).collect();
+        let pts: Vec<(f64, f64)> = cols[0]
+            .iter()
+            .copied()
+            .zip(cols[j].iter().copied())
+            .collect();
         min_max(&pts, max_points)
     };
     Ok([series(1), series(2)])
@@ -177,7 +184,7 @@ pub fn read_spindle_series(
 /// in `dir`, from each stage's (name, [torque, power]) series ([`read_spindle_series`]).
 pub fn plot_spindle_series(
     dir: &Path,
-    runs: &[(&str, &[Vec<(f64, f64)>; 2])],
+    runs: &[(&str, &SpindleSeries)],
 ) -> Result<[PlotFiles; 2], PlotError> {
     let t: Vec<(&str, &[(f64, f64)])> = runs.iter().map(|(n, v)| (*n, v[0].as_slice())).collect();
     let p: Vec<(&str, &[(f64, f64)])> = runs.iter().map(|(n, v)| (*n, v[1].as_slice())).collect();
@@ -200,7 +207,7 @@ pub fn plot_spindle_load(
         .iter()
         .map(|(n, csv)| Ok((*n, read_spindle_series(csv, max_rows, max_points)?)))
         .collect::<Result<Vec<_>, PlotError>>()?;
-    let refs: Vec<(&str, &[Vec<(f64, f64)>; 2])> = series.iter().map(|(n, v)| (*n, v)).collect();
+    let refs: Vec<(&str, &SpindleSeries)> = series.iter().map(|(n, v)| (*n, v)).collect();
     plot_spindle_series(dir, &refs)
 }
 

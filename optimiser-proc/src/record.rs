@@ -257,6 +257,39 @@ impl RunSink {
         })
     }
 
+    /// Continue a run stopped after `samples.len()` steps (its sink finished there, `files` with its records so
+    /// far): the next steps are appended to the same files, as if the sink had never been finished.
+    pub fn resume(
+        files: RunFiles,
+        samples: Vec<ErrorSample>,
+        steps: usize,
+        every: usize,
+        job_speed: f64,
+    ) -> Result<Self, (PathBuf, std::io::Error)> {
+        let open = |p: &Path| -> Result<BufWriter<std::fs::File>, (PathBuf, std::io::Error)> {
+            let f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(p)
+                .map_err(|e| (p.to_path_buf(), e))?;
+            Ok(BufWriter::with_capacity(1 << 16, f))
+        };
+        let run = open(&files.run_csv)?;
+        let tcp = open(&files.tcp_csv)?;
+        let mut samples = samples;
+        samples.reserve(steps.saturating_sub(samples.len()));
+        Ok(Self {
+            run,
+            tcp,
+            files,
+            steps,
+            every: every.max(1),
+            job_speed,
+            samples,
+            line: String::with_capacity(512),
+            failed: None,
+        })
+    }
+
     /// Take steps 0..c from a reference run of `ref_steps` steps with the same setpoints up to c (the start of
     /// a run resumed from a checkpoint at step c): its error samples, and the rows of its run CSV and TCP CSV
     /// for those steps.

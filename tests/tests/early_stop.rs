@@ -5,6 +5,10 @@
 //! twice that error it runs to its end, in pieces, and gives the whole run's samples and metrics exactly. With
 //! `--full-runs` (`checkpoints = false`) it runs to its end and is rejected with its samples up to the same
 //! stop.
+//!
+//! A resumable trial (`Workflow::trial_resumable`, the ILC's line search) stops the same way with the peers'
+//! state saved; completed, it is the whole run bit for bit (samples, run CSV and TCP CSV); with `--full-runs`
+//! it runs whole and is logged exactly as the stopped one.
 
 use cosim_tests::*;
 use job::Stage;
@@ -83,4 +87,76 @@ fn a_stopped_trial_is_a_prefix_of_the_whole_run_and_bounds_its_error() {
     assert!(full == samples, "the same stop with --full-runs");
     assert_eq!(full_log.stopped_at_mm, None);
     assert_eq!(full_log.accumulated_error_mm2, a);
+}
+
+#[test]
+fn a_resumable_trial_completes_to_the_whole_run_bit_for_bit() {
+    let out = scratch("early-stop-resume");
+    let mut set = InprocSet::start(&job("tests/jobs/short.toml"), "flexible", "dexel").unwrap();
+    let params = optimiser_proc::workflow::WorkflowParams::from_job(&set.job);
+    let traj = set.trajectory.clone();
+    let (initial, whole_csv, stopped, completed, full_runs) = {
+        let mut wf = set.workflow(&out, params);
+        let initial = wf.initial(&traj).unwrap();
+        let whole_csv = std::fs::read(&initial.files.run_csv).unwrap();
+        let whole_tcp = std::fs::read(&initial.files.tcp_csv).unwrap();
+        let a = initial.metrics.accumulated_error_mm2;
+        let Trial::Suspended(p) = wf
+            .trial_resumable(&traj, Stage::Compensated, 1, 0.5 * a, 7)
+            .unwrap()
+        else {
+            panic!("the trial against half the error was not stopped");
+        };
+        let at = p.samples().len();
+        // Another run between the stop and the completion (the next trial of a line search).
+        wf.trial(&traj, Stage::Compensated, 2, None, false).unwrap();
+        let (samples, files) = wf.complete(*p).unwrap();
+        let csv = std::fs::read(&files.run_csv).unwrap();
+        let tcp = std::fs::read(&files.tcp_csv).unwrap();
+        wf.params.checkpoints = false;
+        let full = wf
+            .trial_resumable(&traj, Stage::Compensated, 3, 0.5 * a, 7)
+            .unwrap();
+        let logs = wf.summary.runs.clone();
+        (
+            initial,
+            (whole_csv, whole_tcp),
+            (at, logs[1].clone()),
+            (samples, csv, tcp),
+            (full, logs[3].clone()),
+        )
+    };
+    set.finish().unwrap();
+    let n = initial.samples.len();
+    let (at, log) = stopped;
+    println!("stopped after {at} of {n} steps, completed; log {log:?}");
+    assert!(at < n, "stopped before the end");
+    assert!(log.stopped_at_mm.is_some());
+    let (samples, csv, tcp) = completed;
+    assert!(
+        samples[..] == initial.samples[..],
+        "completed: the whole run's samples, bit for bit"
+    );
+    assert!(
+        csv == whole_csv.0,
+        "completed: the whole run's run CSV, byte for byte"
+    );
+    assert!(
+        tcp == whole_csv.1,
+        "completed: the whole run's TCP CSV, byte for byte"
+    );
+    let (full, full_log) = full_runs;
+    let Trial::Rejected { samples: full, .. } = full else {
+        panic!("--full-runs: the whole run, judged rejected");
+    };
+    assert!(
+        full[..] == initial.samples[..],
+        "--full-runs: the whole run"
+    );
+    assert_eq!(
+        full_log.stopped_at_mm, log.stopped_at_mm,
+        "--full-runs: logged at the same stop"
+    );
+    assert_eq!(full_log.accumulated_error_mm2, log.accumulated_error_mm2);
+    assert_eq!(full_log.cord_error_um, log.cord_error_um);
 }

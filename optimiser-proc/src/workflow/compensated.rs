@@ -14,24 +14,42 @@ use crate::ilc::{self, Signals};
 
 use crate::metrics::ErrorSample;
 
-use super::runs::Trial;
+use super::runs::{Pending, Trial};
 use super::{Simulated, StageError, Workflow};
 
 /// Ridge of the norm-optimal update relative to the operator's mean squared column norm ([`crate::ilc`]).
 const ILC_RHO: f64 = 1e-3;
 
 /// Which trials of a line search may stop before their end ([`super::runs`]: as soon as the stations a trial
-/// has passed already hold `best`'s accumulated error — the same decision as its whole run — or where it has
-/// rejoined the reference, [`super::resim::Join`]).
+/// has passed already hold `best`'s accumulated error — the same decision as its whole run).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Shortcut {
-    /// Every trial, stopped or spliced (only the metrics of a trial are used: the feedrate stage's
-    /// re-compensation); no helper sets.
+    /// Every trial runs whole (its run is used whatever it gives).
+    None,
+    /// Every trial may stop, resumable ([`Workflow::trial_resumable`]): its rest is run only if its whole run
+    /// is needed. A helper set's run is whole and judged the same way: the same trials, logs and results for
+    /// any number of sets.
+    Suspend,
+    /// Every trial may stop or splice (only its metrics are used: the feedrate stage's re-compensation); no
+    /// helper sets.
     All,
-    /// With `true`, the last trial the search runs may stop (not splice): one whose run nothing uses if it is
-    /// rejected. The others run whole; helper process sets run the next steps' trials beside the first
-    /// ([`super::sets`]): the same trials are taken, in the same order.
-    Last(bool),
+}
+
+/// The checkpoint ids of the stopped trials of one line search: this one less the trial's place in it.
+const SUSPEND_ID: u64 = super::resim::LAZY_ID - 1;
+
+/// What a line-search trial leaves for the identification: its whole run, or a stopped trial to complete.
+enum Tried<'a> {
+    /// Its trajectory and samples.
+    Whole(&'a trajectory::Trajectory, &'a [ErrorSample]),
+    /// Stopped, resumable.
+    Pending(Box<Pending>),
+}
+
+/// A run's signals for the identification, or the stopped trial they will come from.
+enum RunSignals {
+    Ready(Signals),
+    Pending(Box<Pending>),
 }
 
 impl<T: Transport> Workflow<'_, T> {
@@ -81,7 +99,9 @@ impl<T: Transport> Workflow<'_, T> {
     /// widened by the cut margin when `None`): each iteration tries δ + αΔδ with α = 1, ½, ¼ and keeps the first
     /// that lowers the accumulated error; Δδ is the norm-optimal step of the model identified from all runs so
     /// far, or the mirroring step before a model exists and on the axes it does not explain ([`crate::ilc`]).
-    /// At most `max_iterations` accepted iterations and twice as many co-simulations.
+    /// At most `max_iterations` accepted iterations and twice as many co-simulations. A model's trials stop as
+    /// soon as they cannot be accepted and are completed only when their whole run is needed ([`Shortcut`]):
+    /// the same results as whole runs, bit for bit.
     pub(super) fn compensate_ilc(
         &mut self,
         start: Simulated,
@@ -101,18 +121,16 @@ impl<T: Transport> Workflow<'_, T> {
         }
         let stride = ilc::stride(self.job.dt());
         let n_taps = (ilc::MODEL_S / ilc::SAMPLE_S).round() as usize;
-        let mut runs = vec![Signals::from_samples(
+        let mut runs = vec![RunSignals::Ready(Signals::from_samples(
             &start.trajectory,
             &start.samples,
             stride,
-        )];
+        ))];
         let mut best = start;
         let (mut accepted, mut sims) = (0, 0);
         let budget = 2 * max_iterations;
         while accepted < max_iterations && sims < budget {
-            let pairs: Vec<(&Signals, &Signals)> =
-                runs.windows(2).map(|w| (&w[0], &w[1])).collect();
-            let fir = ilc::identify(&pairs, n_taps);
+            let fir = ilc::identify(&self.ready(&mut runs, stride)?, n_taps);
             let base: Vec<Vector3<f64>> = best.trajectory.path.node_displacements().to_vec();
             let mut mirrored = best.trajectory.clone();
             mirror_in(&mut mirrored, &best.samples, &p, &ranges)?;
@@ -133,21 +151,31 @@ impl<T: Transport> Workflow<'_, T> {
                 None => mirror_step,
             };
             let before = best.metrics.accumulated_error_mm2;
-            // The identification takes the whole of every run's signals: no shortcut. Only the last trial
-            // the stage runs if it is rejected (the last step of a model's search, or the budget's last) may
-            // stop as soon as it cannot be accepted, when the feedrate stage will not use the model.
-            let stop_last = (from_model || sims + 1 >= budget) && !self.model_needed(&best)?;
+            // A model's trials stop as soon as they cannot be accepted, resumable: the identification takes
+            // the whole of every run, so a stopped trial is completed when a later one is accepted (or the
+            // feedrate stage needs the model); if none is, nothing uses their rest. A failed mirroring step is
+            // run whole: a model is identified from it first.
+            let shortcut = if from_model {
+                Shortcut::Suspend
+            } else {
+                Shortcut::None
+            };
             let found = self.line_search(
                 &best,
                 &base,
                 &step,
                 stage,
                 !from_model,
-                Shortcut::Last(stop_last),
+                shortcut,
                 &mut sims,
                 budget,
-                |traj, samples| {
-                    runs.push(Signals::from_samples(traj, samples, stride));
+                |t| {
+                    runs.push(match t {
+                        Tried::Whole(traj, samples) => {
+                            RunSignals::Ready(Signals::from_samples(traj, samples, stride))
+                        }
+                        Tried::Pending(p) => RunSignals::Pending(p),
+                    });
                 },
             )?;
             let improved = found.is_some();
@@ -163,15 +191,45 @@ impl<T: Transport> Workflow<'_, T> {
                 break;
             }
         }
-        // (A run the stage stopped is only ever its last: then the model is not needed.)
+        // (The stopped trials are completed only when the feedrate stage will use the model.)
         self.ilc_model = if self.model_needed(&best)? {
-            let pairs: Vec<(&Signals, &Signals)> =
-                runs.windows(2).map(|w| (&w[0], &w[1])).collect();
-            ilc::identify(&pairs, n_taps).filter(ilc::Fir::usable)
+            ilc::identify(&self.ready(&mut runs, stride)?, n_taps).filter(ilc::Fir::usable)
         } else {
             None
         };
         Ok(best)
+    }
+
+    /// The pairs of consecutive runs of `runs` for the identification, every stopped trial among them run to
+    /// its end first ([`Workflow::complete`]: bit for bit its whole run).
+    fn ready<'r>(
+        &mut self,
+        runs: &'r mut [RunSignals],
+        stride: usize,
+    ) -> Result<Vec<(&'r Signals, &'r Signals)>, StageError> {
+        for r in runs
+            .iter_mut()
+            .filter(|r| matches!(r, RunSignals::Pending(_)))
+        {
+            let empty = Signals {
+                s: Vec::new(),
+                u: Default::default(),
+                y: Default::default(),
+            };
+            if let RunSignals::Pending(p) = std::mem::replace(r, RunSignals::Ready(empty)) {
+                let traj = p.trajectory().clone();
+                let (samples, _files) = self.complete(*p)?;
+                *r = RunSignals::Ready(Signals::from_samples(&traj, &samples, stride));
+            }
+        }
+        let ready: Vec<&Signals> = runs
+            .iter()
+            .filter_map(|r| match r {
+                RunSignals::Ready(s) => Some(s),
+                RunSignals::Pending(_) => None,
+            })
+            .collect();
+        Ok(ready.windows(2).map(|w| (w[0], w[1])).collect())
     }
 
     /// The line search of an ILC iteration: δ = `base` + α·`step` from `best`'s trajectory at α = 1, ½, ¼ (only
@@ -189,14 +247,11 @@ impl<T: Transport> Workflow<'_, T> {
         shortcut: Shortcut,
         sims: &mut usize,
         budget: usize,
-        mut tried: impl FnMut(&trajectory::Trajectory, &[ErrorSample]),
+        mut tried: impl FnMut(Tried<'_>),
     ) -> Result<Option<Simulated>, StageError> {
         let before = best.metrics.accumulated_error_mm2;
         let alphas: &[f64] = if once { &[1.0] } else { &[1.0, 0.5, 0.25] };
         let all = shortcut == Shortcut::All;
-        // The one trial that may stop with `Shortcut::Last(true)`: the last this search runs.
-        let last = alphas.len().min(budget.saturating_sub(*sims)).saturating_sub(1);
-        let stops = |j: usize| all || (shortcut == Shortcut::Last(true) && j == last);
         // With helper sets, the trials of a line search that runs them whole go several at a time
         // ([`super::sets`]); their results are taken in the order below, the ones never reached dropped.
         let helpers = match &self.helpers {
@@ -205,12 +260,7 @@ impl<T: Transport> Workflow<'_, T> {
         };
         let mut next = 0;
         while next < alphas.len() && *sims < budget {
-            let mut k = (alphas.len() - next).min(budget - *sims).min(1 + helpers);
-            // A trial that may stop runs on the first set, first of its batch (a helper runs it whole): where
-            // it stops does not depend on the number of sets.
-            if let Some(j) = (next + 1..next + k).find(|j| stops(*j)) {
-                k = j - next;
-            }
+            let k = (alphas.len() - next).min(budget - *sims).min(1 + helpers);
             let mut trajs = Vec::with_capacity(k);
             for alpha in &alphas[next..next + k] {
                 let mut traj = best.trajectory.clone();
@@ -222,8 +272,13 @@ impl<T: Transport> Workflow<'_, T> {
                 self.submit(h - 1, traj)?;
             }
             self.cosim.set_shared(k > 1);
-            let bound = stops(next - k).then_some(before);
-            let first = self.trial(&trajs[0], stage, *sims + 1, bound, all);
+            let first = match shortcut {
+                Shortcut::Suspend => {
+                    let id = SUSPEND_ID - (next - k) as u64;
+                    self.trial_resumable(&trajs[0], stage, *sims + 1, before, id)
+                }
+                _ => self.trial(&trajs[0], stage, *sims + 1, all.then_some(before), all),
+            };
             self.cosim.set_shared(false);
             // (On a failure the helpers still running are cancelled with the workflow.)
             let mut first = Some(first?);
@@ -232,9 +287,13 @@ impl<T: Transport> Workflow<'_, T> {
                 let name = format!("run_{}_{:02}.csv", stage.name(), *sims);
                 let trial = match first.take() {
                     Some(t) => t,
+                    // A helper's run is whole: judged as the first set would have stopped it.
                     None => {
                         let run = self.collect(j - 1)?;
-                        Trial::Done(Box::new(self.evaluate(traj, run, stage, *sims)?))
+                        match shortcut {
+                            Shortcut::Suspend => self.judge(traj, run, stage, *sims, before)?,
+                            _ => Trial::Done(Box::new(self.evaluate(traj, run, stage, *sims)?)),
+                        }
                     }
                 };
                 // (What the α = 1 step of a search of several steps gave decides the next search's helpers.)
@@ -242,13 +301,13 @@ impl<T: Transport> Workflow<'_, T> {
                 if let (Some(h), true) = (&mut self.helpers, alpha1) {
                     h.last_rejected_first = match &trial {
                         Trial::Done(sim) => sim.metrics.accumulated_error_mm2 >= before,
-                        Trial::Stopped { .. } => true,
+                        _ => true,
                     };
                 }
                 match trial {
                     Trial::Done(sim) => {
                         self.keep_run(&sim.files, &name)?;
-                        tried(traj, &sim.samples);
+                        tried(Tried::Whole(traj, &sim.samples));
                         if sim.metrics.accumulated_error_mm2 < before {
                             // The trials after this one are never reached.
                             for h in j..k - 1 {
@@ -259,8 +318,11 @@ impl<T: Transport> Workflow<'_, T> {
                     }
                     Trial::Stopped { samples, files } => {
                         self.keep_run(&files, &name)?;
-                        tried(traj, &samples);
+                        tried(Tried::Whole(traj, &samples));
                     }
+                    // (Known to be rejected before its end: no CSV kept, whichever set ran it.)
+                    Trial::Suspended(p) => tried(Tried::Pending(p)),
+                    Trial::Rejected { samples, .. } => tried(Tried::Whole(traj, &samples)),
                 }
             }
         }
@@ -309,7 +371,7 @@ impl<T: Transport> Workflow<'_, T> {
                 Shortcut::All,
                 &mut sims,
                 budget,
-                |_, _| {},
+                |_| {},
             )? {
                 Some(sim) => best = sim,
                 None => break,

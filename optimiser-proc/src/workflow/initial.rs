@@ -39,6 +39,7 @@ impl<T: Transport> Workflow<'_, T> {
             stop_at_mm2: None,
             save: save.clone(),
             splice: false,
+            suspend: None,
         };
         let run = self.run_once(traj, &plan)?;
         if nominal.len() > 1 {

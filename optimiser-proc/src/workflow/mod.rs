@@ -224,7 +224,7 @@ pub struct Workflow<'a, T: Transport> {
     pub helpers: Option<sets::HelperSets>,
     /// The spindle series of the finished stages' runs, by run CSV (read back once for all the figures drawn
     /// after the stages, [`crate::plots::read_spindle_series`]).
-    spindle: std::cell::RefCell<Vec<(PathBuf, Arc<[Vec<(f64, f64)>; 2]>)>>,
+    spindle: std::cell::RefCell<Vec<(PathBuf, Arc<crate::plots::SpindleSeries>)>>,
     /// The feedrate stage runs that follow the compensation (one per moving-average window): with them the
     /// compensation stage knows whether its ILC model will be used ([`Self::model_needed`]). Empty: unknown.
     pub feedrate: Vec<optimised::FeedrateParams>,
@@ -563,7 +563,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
                 };
                 runs.push((n.name(), series));
             }
-            let refs: Vec<(&str, &[Vec<(f64, f64)>; 2])> =
+            let refs: Vec<(&str, &crate::plots::SpindleSeries)> =
                 runs.iter().map(|(n, v)| (*n, &**v)).collect();
             crate::plots::plot_spindle_series(&self.out, &refs).map_err(|e| io_err(&self.out, e))?
         };

@@ -61,6 +61,9 @@ impl Default for FeedrateParams {
     }
 }
 
+/// The ranges the troubled areas were looked for in (s, m) and the troubled areas found.
+type Troubled = (Vec<(f64, f64)>, Vec<TroubledSection>);
+
 impl<T: Transport> Workflow<'_, T> {
     /// The troubled areas of `compensated` (paper §2.2: where the moving-averaged error exceeds the threshold,
     /// inside the cutting sections and off the profile's transitions), with the ranges they were looked for in
@@ -69,7 +72,7 @@ impl<T: Transport> Workflow<'_, T> {
         &self,
         compensated: &Simulated,
         fp: &FeedrateParams,
-    ) -> Result<(Vec<(f64, f64)>, Vec<TroubledSection>), StageError> {
+    ) -> Result<Troubled, StageError> {
         let recs = &compensated.samples;
         let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
         let s: Vec<f64> = recs.iter().map(|r| r.s).collect();

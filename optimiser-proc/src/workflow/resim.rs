@@ -25,7 +25,8 @@
 //!   there may differ).
 //!
 //! `tests/tests/splice.rs` compares spliced runs with full re-runs. The ILC's compensation runs are not
-//! spliced: its identification uses the whole of every run's signals.
+//! spliced: its identification uses the whole of every run's signals (a stopped ILC trial is completed when
+//! they are needed, [`super::runs`]).
 
 use std::path::PathBuf;
 

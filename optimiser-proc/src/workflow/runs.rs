@@ -8,8 +8,14 @@
 //!   passed reaches the error it must beat ([`RunPlan::stop_at_mm2`],
 //!   [`crate::sections::accumulated_lower_bound`]): whatever its remaining steps, it would be rejected. The
 //!   decision is the one the whole run gives, exactly; what is lost is the rest of its records (its run CSV
-//!   ends there). So only trials of which nothing but the metrics is used stop: those of the feedrate stage's
-//!   re-compensation, not the compensation stage's ILC trials (its identification takes every run whole);
+//!   ends there). The feedrate stage's re-compensation uses nothing but the metrics of its trials: they stop
+//!   ([`Workflow::trial`]). The compensation stage's ILC identifies its model from every run whole: its
+//!   trials stop resumable ([`Workflow::trial_resumable`]: the peers' state saved at the stop), and a stopped
+//!   trial is run to its end ([`Workflow::complete`], bit for bit its whole run) only when a later trial is
+//!   accepted or the feedrate stage needs the model — when the line search rejects every step, the rest of
+//!   its trials is never run;
+//! - save a checkpoint at the first setpoint that differs from the reference's, for the next runs that differ
+//!   no earlier ([`resim::Reference::lazy`]);
 //! - splice the rest of the reference where the run has rejoined it ([`resim::Join`]).
 //!
 //! `--full-runs` turns the checkpoints, the stops and the splices off.
@@ -39,6 +45,9 @@ pub(super) struct RunPlan {
     pub save: Vec<(usize, u64)>,
     /// Stop where the run has rejoined its reference and splice the reference's rest ([`resim::Join`]).
     pub splice: bool,
+    /// On a stop, save the peers' state under this checkpoint id, so that the run can be completed later
+    /// ([`Pending`]); without checkpoints in the peers such a run does not stop.
+    pub suspend: Option<u64>,
 }
 
 /// Where a run was stopped before its end.
@@ -119,6 +128,37 @@ pub enum Trial {
         samples: Vec<ErrorSample>,
         files: Arc<RunFiles>,
     },
+    /// Stopped as `Stopped`, its run kept resumable ([`Workflow::trial_resumable`]): completed by
+    /// [`Workflow::complete`] only if its whole run is needed.
+    Suspended(Box<Pending>),
+    /// Run to its end although it would have stopped (a helper set's run, or `--full-runs`), logged as the
+    /// stopped run is: its whole samples and files.
+    Rejected {
+        samples: Vec<ErrorSample>,
+        files: RunFiles,
+    },
+}
+
+/// A trial stopped before its end and kept resumable: its trajectory, its samples and files up to the stop,
+/// the peers' state there saved under checkpoint `id`.
+pub struct Pending {
+    traj: Trajectory,
+    samples: Vec<ErrorSample>,
+    files: RunFiles,
+    id: u64,
+    steps: usize,
+}
+
+impl Pending {
+    /// The trajectory of the run.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.traj
+    }
+
+    /// The samples of its steps so far.
+    pub fn samples(&self) -> &[ErrorSample] {
+        &self.samples
+    }
 }
 
 /// Setpoints with their nominal positions, from when each is sent until its step completes (the window ahead
@@ -207,7 +247,8 @@ impl<T: Transport> Workflow<'_, T> {
         } else {
             Vec::new()
         };
-        let stop_at = plan.stop_at_mm2.filter(|_| shortcuts);
+        let resumable = plan.suspend.is_none() || self.cosim.checkpoints();
+        let stop_at = plan.stop_at_mm2.filter(|_| shortcuts && resumable);
         let mut ends: Vec<usize> = save.iter().map(|(k, _)| *k).chain(lazy).collect();
         let mut scan = StopScan::new(steps);
         if stop_at.is_some() {
@@ -305,6 +346,9 @@ impl<T: Transport> Workflow<'_, T> {
                 }
             }
         }
+        if let (Some(_), Some(id)) = (stopped, plan.suspend) {
+            self.cosim.save(id)?;
+        }
         let wall_s = t0.elapsed().as_secs_f64();
         let (samples, files) = sink.finish().map_err(io)?;
         tracing::debug!(
@@ -363,6 +407,7 @@ impl<T: Transport> Workflow<'_, T> {
             stop_at_mm2: bound_mm2,
             save: Vec::new(),
             splice,
+            suspend: None,
         };
         let run = self.run_once(traj, &plan)?;
         let Some(stop) = run.stopped else {
@@ -385,28 +430,137 @@ impl<T: Transport> Workflow<'_, T> {
                 },
             );
         };
+        let mut samples = run.samples;
+        samples.truncate(stop.step);
+        self.log_stopped(&samples, &stop, stage, iteration, run.wall_s);
+        Ok(Trial::Stopped {
+            samples,
+            files: Arc::new(run.files),
+        })
+    }
+
+    /// A trial of which more than the metrics may be used (the ILC's identification takes every run whole):
+    /// stopped as [`Self::trial`] stops it (no splice), the peers' state saved under checkpoint `id`, so that
+    /// it is completed — bit for bit the whole run — only if its whole run is needed ([`Self::complete`]).
+    /// Without checkpoints (`--full-runs`, or peers that keep none) it runs to its end and is judged as if it
+    /// had stopped ([`Self::judge`]): the same log, the same decision.
+    pub fn trial_resumable(
+        &mut self,
+        traj: &Trajectory,
+        stage: Stage,
+        iteration: usize,
+        bound_mm2: f64,
+        id: u64,
+    ) -> Result<Trial, StageError> {
+        let plan = RunPlan {
+            stop_at_mm2: Some(bound_mm2),
+            save: Vec::new(),
+            splice: false,
+            suspend: Some(id),
+        };
+        let run = self.run_once(traj, &plan)?;
+        let Some(stop) = run.stopped else {
+            return self.judge(traj, run, stage, iteration, bound_mm2);
+        };
+        self.log_stopped(
+            &run.samples[..stop.step],
+            &stop,
+            stage,
+            iteration,
+            run.wall_s,
+        );
+        Ok(Trial::Suspended(Box::new(Pending {
+            traj: traj.clone(),
+            samples: run.samples,
+            files: run.files,
+            id,
+            steps: run.steps,
+        })))
+    }
+
+    /// A whole run of a trial that [`Self::trial_resumable`] would have stopped against `bound_mm2`: logged as
+    /// that stopped run (at the same grid step, with the same lower bound) and [`Trial::Rejected`] when it
+    /// would have stopped, else its metrics ([`Trial::Done`]).
+    pub(super) fn judge(
+        &mut self,
+        traj: &Trajectory,
+        run: RunOutput,
+        stage: Stage,
+        iteration: usize,
+        bound_mm2: f64,
+    ) -> Result<Trial, StageError> {
         let m = &self.params.metrics;
-        let passed = crate::sections::passed_stations(&run.samples, m, self.sections.as_deref());
+        let sections = self.sections.as_deref();
+        match StopScan::new(run.steps).scan(&run.samples, bound_mm2, m, sections) {
+            Some(st) => {
+                self.log_stopped(&run.samples[..st.step], &st, stage, iteration, run.wall_s);
+                Ok(Trial::Rejected {
+                    samples: run.samples,
+                    files: run.files,
+                })
+            }
+            None => Ok(Trial::Done(Box::new(
+                self.evaluate(traj, run, stage, iteration)?,
+            ))),
+        }
+    }
+
+    /// Run a [`Trial::Suspended`] trial to its end: its samples and files, bit for bit those of its whole run.
+    pub fn complete(&mut self, p: Pending) -> Result<(Vec<ErrorSample>, RunFiles), StageError> {
+        let dt = self.job.dt();
+        let at = p.samples.len();
+        let mut setpoints = crate::plan::stream(&p.traj, dt)?;
+        if at > 0 {
+            setpoints.nth(at - 1);
+        }
+        let io = |(path, e): (PathBuf, std::io::Error)| io_err(&path, e);
+        let mut sink = RunSink::resume(
+            p.files,
+            p.samples,
+            p.steps,
+            self.params.record_every,
+            self.job.spindle_speed(),
+        )
+        .map_err(io)?;
+        self.cosim.restore(p.id)?;
+        let ahead: Ahead = std::cell::RefCell::new(std::collections::VecDeque::with_capacity(512));
+        run_piece(
+            self.cosim,
+            at,
+            p.steps,
+            dt,
+            &mut setpoints,
+            &ahead,
+            &mut sink,
+        )?;
+        tracing::debug!(from = at, steps = p.steps, "stopped trial completed");
+        sink.finish().map_err(io)
+    }
+
+    /// Log a trial stopped at `stop` (its `samples` up to there) as one co-simulation of `stage`.
+    fn log_stopped(
+        &mut self,
+        samples: &[ErrorSample],
+        stop: &Stopped,
+        stage: Stage,
+        iteration: usize,
+        wall_s: f64,
+    ) {
+        let m = &self.params.metrics;
+        let passed = crate::sections::passed_stations(samples, m, self.sections.as_deref());
         let below = passed.iter().filter(|e| **e < m.threshold_m).count();
         let log = RunLog {
             stage,
             iteration,
-            cord_error_um: crate::metrics::cord_error(&run.samples)
-                .map_or(0.0, |p| p.error_m * 1e6),
+            cord_error_um: crate::metrics::cord_error(samples).map_or(0.0, |p| p.error_m * 1e6),
             accumulated_error_mm2: stop.lower_bound_mm2,
             share_below_threshold: below as f64 / passed.len().max(1) as f64,
-            wall_s: run.wall_s,
+            wall_s,
             stopped_at_mm: Some(stop.s_m * 1e3),
             joined_at_mm: None,
         };
         (self.on_run)(&log);
         self.summary.runs.push(log);
         self.summary.co_simulations += 1;
-        let mut samples = run.samples;
-        samples.truncate(stop.step);
-        Ok(Trial::Stopped {
-            samples,
-            files: Arc::new(run.files),
-        })
     }
 }
