@@ -180,65 +180,89 @@ fn correlate(h: &[f64], w: &[f64]) -> Vec<f64> {
 /// Identifies the FIR model from pairs of runs on the same time base (Δu = u_b − u_a, Δy = y_b − y_a): per axis
 /// the least-squares taps of `n_taps` length, ridge 1e-6 of the input power. `None` without usable data.
 pub fn identify(pairs: &[(&Signals, &Signals)], n_taps: usize) -> Option<Fir> {
+    // The three axes are independent: one thread each (the same sums in the same order as one after the other).
+    let axes: Vec<Option<(Vec<f64>, f64)>> = on_axes(|a| identify_axis(pairs, a, n_taps));
     let mut taps: [Vec<f64>; 3] = Default::default();
     let mut fit = [0.0; 3];
-    for a in 0..3 {
-        let mut r = DMatrix::<f64>::zeros(n_taps, n_taps);
-        let mut p = DVector::<f64>::zeros(n_taps);
-        let mut diffs = Vec::new();
-        for (ra, rb) in pairs {
-            let n = ra.u[a].len().min(rb.u[a].len());
-            let du: Vec<f64> = (0..n).map(|k| rb.u[a][k] - ra.u[a][k]).collect();
-            let dy: Vec<f64> = (0..n).map(|k| rb.y[a][k] - ra.y[a][k]).collect();
-            // Exact normal equations of the causal regression (zero input before the first sample), in
-            // O(n·taps + taps³): R_ij = Σ_{k=j}^{n−1} Δu(k−i) Δu(k−j) (j ≥ i, d = j − i) is the full lag-d
-            // autocorrelation less its last i products.
-            let full: Vec<f64> = (0..n_taps)
-                .map(|d| (0..n.saturating_sub(d)).map(|m| du[m + d] * du[m]).sum())
-                .collect();
-            for i in 0..n_taps {
-                for j in i..n_taps {
-                    let d = j - i;
-                    let mut tail = 0.0;
-                    for m in n.saturating_sub(j)..n.saturating_sub(d) {
-                        tail += du[m + d] * du[m];
-                    }
-                    r[(i, j)] += full[d] - tail;
-                }
-                let mut acc = 0.0;
-                for k in i..n {
-                    acc += dy[k] * du[k - i];
-                }
-                p[i] += acc;
-            }
-            diffs.push((du, dy));
-        }
-        for i in 0..n_taps {
-            for j in 0..i {
-                r[(i, j)] = r[(j, i)];
-            }
-        }
-        let power = r.diagonal().mean();
-        if !(power > 0.0 && power.is_finite()) {
-            return None;
-        }
-        for i in 0..n_taps {
-            r[(i, i)] += 1e-6 * power;
-        }
-        let h = r.cholesky()?.solve(&p);
-        let h: Vec<f64> = h.iter().copied().collect();
-        let (mut res, mut tot) = (0.0, 0.0);
-        for (du, dy) in &diffs {
-            let model = convolve(&h, du);
-            for (m, d) in model.iter().zip(dy) {
-                res += (d - m) * (d - m);
-                tot += d * d;
-            }
-        }
-        fit[a] = if tot > 0.0 { 1.0 - res / tot } else { 1.0 };
+    for (a, r) in axes.into_iter().enumerate() {
+        let (h, f) = r?;
         taps[a] = h;
+        fit[a] = f;
     }
     Some(Fir { taps, fit })
+}
+
+/// `f(0)`, `f(1)`, `f(2)` on three threads (a panic in one is raised again here).
+fn on_axes<R: Send>(f: impl Fn(usize) -> R + Sync) -> Vec<R> {
+    std::thread::scope(|sc| {
+        let f = &f;
+        let hs: Vec<_> = (0..3).map(|a| sc.spawn(move || f(a))).collect();
+        hs.into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
+}
+
+/// The taps of axis `a` and the fraction of ‖Δy‖² they explain ([`identify`]).
+fn identify_axis(
+    pairs: &[(&Signals, &Signals)],
+    a: usize,
+    n_taps: usize,
+) -> Option<(Vec<f64>, f64)> {
+    let mut r = DMatrix::<f64>::zeros(n_taps, n_taps);
+    let mut p = DVector::<f64>::zeros(n_taps);
+    let mut diffs = Vec::new();
+    for (ra, rb) in pairs {
+        let n = ra.u[a].len().min(rb.u[a].len());
+        let du: Vec<f64> = (0..n).map(|k| rb.u[a][k] - ra.u[a][k]).collect();
+        let dy: Vec<f64> = (0..n).map(|k| rb.y[a][k] - ra.y[a][k]).collect();
+        // Exact normal equations of the causal regression (zero input before the first sample), in
+        // O(n·taps + taps³): R_ij = Σ_{k=j}^{n−1} Δu(k−i) Δu(k−j) (j ≥ i, d = j − i) is the full lag-d
+        // autocorrelation less its last i products.
+        let full: Vec<f64> = (0..n_taps)
+            .map(|d| (0..n.saturating_sub(d)).map(|m| du[m + d] * du[m]).sum())
+            .collect();
+        for i in 0..n_taps {
+            for j in i..n_taps {
+                let d = j - i;
+                let mut tail = 0.0;
+                for m in n.saturating_sub(j)..n.saturating_sub(d) {
+                    tail += du[m + d] * du[m];
+                }
+                r[(i, j)] += full[d] - tail;
+            }
+            let mut acc = 0.0;
+            for k in i..n {
+                acc += dy[k] * du[k - i];
+            }
+            p[i] += acc;
+        }
+        diffs.push((du, dy));
+    }
+    for i in 0..n_taps {
+        for j in 0..i {
+            r[(i, j)] = r[(j, i)];
+        }
+    }
+    let power = r.diagonal().mean();
+    if !(power > 0.0 && power.is_finite()) {
+        return None;
+    }
+    for i in 0..n_taps {
+        r[(i, i)] += 1e-6 * power;
+    }
+    let h = r.cholesky()?.solve(&p);
+    let h: Vec<f64> = h.iter().copied().collect();
+    let (mut res, mut tot) = (0.0, 0.0);
+    for (du, dy) in &diffs {
+        let model = convolve(&h, du);
+        for (m, d) in model.iter().zip(dy) {
+            res += (d - m) * (d - m);
+            tot += d * d;
+        }
+    }
+    let fit = if tot > 0.0 { 1.0 - res / tot } else { 1.0 };
+    Some((h, fit))
 }
 
 /// The map Φ from the displacement of each active node (one axis, unit) to the command offset at the samples:
@@ -430,8 +454,8 @@ pub fn update_observed(
         .iter()
         .map(|s| f64::from(u8::from(observe.iter().any(|(a, b)| s >= a && s <= b))))
         .collect();
-    for (a, (taps, y)) in fir.taps.iter().zip(&sig.y).enumerate() {
-        let dx = solve_axis(taps, &phi, y, &weight, rho_rel);
+    let dxs = on_axes(|a| solve_axis(&fir.taps[a], &phi, &sig.y[a], &weight, rho_rel));
+    for (a, dx) in dxs.iter().enumerate() {
         for (k, &i) in nodes.iter().enumerate() {
             out[i][a] = dx[k];
         }

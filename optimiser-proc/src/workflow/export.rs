@@ -80,6 +80,27 @@ impl<T: Transport> Workflow<'_, T> {
     ///   world frame): the launcher cuts the machined part along it (`cutter-proc standalone --stl`).
     pub fn export(&mut self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
         let traj = &sim.trajectory;
+        let setpoints = self.out.join("corrected_setpoints.csv");
+        let dt = self.job.dt();
+        // (The peers wait: the setpoints, the longest file, are written on a thread of their own.)
+        let (written, rest) = std::thread::scope(|sc| {
+            let written = sc.spawn(|| write_setpoints(&setpoints, traj, dt));
+            let rest = self.export_program(stage, sim);
+            let written = written
+                .join()
+                .unwrap_or_else(|e| std::panic::resume_unwind(e));
+            (written, rest)
+        });
+        written.map_err(|e| io_err(&setpoints, e))?;
+        self.wrote(&[&setpoints]);
+        rest?;
+        tracing::debug!("corrected program and setpoints written");
+        self.write_report(sim)
+    }
+
+    /// `corrected.nc` and `final_tcp.csv` of [`Self::export`].
+    fn export_program(&mut self, stage: Stage, sim: &Simulated) -> Result<(), StageError> {
+        let traj = &sim.trajectory;
         let header = self.export_header(stage);
         let text = match &self.job.program {
             Some(program) => {
@@ -108,14 +129,10 @@ impl<T: Transport> Workflow<'_, T> {
             }
         };
         self.write_out("corrected.nc", &text)?;
-        let p = self.out.join("corrected_setpoints.csv");
-        write_setpoints(&p, traj, self.job.dt()).map_err(|e| io_err(&p, e))?;
-        self.wrote(&[&p]);
         let p = self.out.join("final_tcp.csv");
         crate::record::RunFiles::keep_as(&sim.files.tcp_csv, &p).map_err(|e| io_err(&p, e))?;
         self.wrote(&[&p]);
-        tracing::debug!("corrected program and setpoints written");
-        self.write_report(sim)
+        Ok(())
     }
 
     /// `report.html` ([`crate::outputs::report`]): the summary so far, the error per program line and the

@@ -508,20 +508,38 @@ impl<'a, T: Transport> Workflow<'a, T> {
                 (n.name(), thin_peaks(pts, MAX_PLOT_POINTS))
             })
             .collect();
-        let refs: Vec<(&str, &[(f64, f64)])> =
-            series.iter().map(|(n, p)| (*n, p.as_slice())).collect();
-        let stem = self.out.join("error_along_s");
-        let mut files =
-            vec![
-                crate::plots::plot_error_along_s(&stem, &refs, self.params.metrics.threshold_m)
-                    .map_err(|e| io_err(&stem, e))?,
-            ];
         let hists: Vec<(&str, &crate::metrics::Histogram)> = sims
             .iter()
             .map(|(n, s)| (n.name(), &s.metrics.histogram))
             .collect();
-        let stem = self.out.join("error_distribution");
-        files.push(crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?);
+        let (out, threshold) = (&self.out, self.params.metrics.threshold_m);
+        // (Between the co-simulations the peers wait: the error figures are drawn on a thread of their own
+        // while this one draws the others.)
+        std::thread::scope(|sc| {
+            let first = sc.spawn(|| -> Result<Vec<crate::plots::PlotFiles>, StageError> {
+                let refs: Vec<(&str, &[(f64, f64)])> =
+                    series.iter().map(|(n, p)| (*n, p.as_slice())).collect();
+                let stem = out.join("error_along_s");
+                let along = crate::plots::plot_error_along_s(&stem, &refs, threshold)
+                    .map_err(|e| io_err(&stem, e))?;
+                let stem = out.join("error_distribution");
+                let dist =
+                    crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?;
+                Ok(vec![along, dist])
+            });
+            let rest = self.plot_feed_and_spindle();
+            let mut files = first
+                .join()
+                .unwrap_or_else(|e| std::panic::resume_unwind(e))?;
+            files.extend(rest?);
+            Ok(files)
+        })
+    }
+
+    /// The speed profile and spindle load figures of the stages finished so far ([`Self::plot`]).
+    fn plot_feed_and_spindle(&self) -> Result<Vec<crate::plots::PlotFiles>, StageError> {
+        let sims = &self.finished;
+        let mut files = Vec::new();
         let dt = self.job.dt();
         let feeds: Vec<(&str, Vec<(f64, f64)>)> = sims
             .iter()
