@@ -61,9 +61,9 @@ pub(super) struct Stopped {
     pub s_m: f64,
 }
 
-/// The stop test of a trial, at fixed steps — multiples of `grid`, whichever step the run started from — so
-/// that where a trial stops does not depend on the checkpoint it started from nor on `--full-runs` (where it is
-/// found after the whole run).
+/// The stop test of a trial, at fixed steps — multiples of `grid`, whichever step the run started from and
+/// wherever its pieces end — so that where a trial stops does not depend on the checkpoint it started from,
+/// its pieces, nor on `--full-runs` (where it is found after the whole run).
 pub(super) struct StopScan {
     grid: usize,
     next: usize,
@@ -195,9 +195,13 @@ pub(super) fn run_piece<T: Transport>(
     Ok(())
 }
 
-/// Pieces of a run that may be stopped: about this many per run, of at least [`MIN_PIECE`] steps.
+/// The stop grid ([`StopScan`]): about this many grid steps per run, at least [`MIN_PIECE`] steps apart.
 const PIECES: usize = 100;
 const MIN_PIECE: usize = 500;
+/// Pieces of a run that may be stopped: about this many per run. Each boundary drains the robot's window of
+/// setpoints (≈ 10 ms on the 2-core machine); the stop test covers every grid step passed, so a stopped run
+/// ends at the first boundary after its stop step, at most a piece later.
+const STOP_PIECES: usize = 12;
 
 impl<T: Transport> Workflow<'_, T> {
     /// Co-simulate `traj` once (module doc).
@@ -252,7 +256,8 @@ impl<T: Transport> Workflow<'_, T> {
         let mut ends: Vec<usize> = save.iter().map(|(k, _)| *k).chain(lazy).collect();
         let mut scan = StopScan::new(steps);
         if stop_at.is_some() {
-            ends.extend((scan.grid..steps).step_by(scan.grid));
+            let piece = (steps / STOP_PIECES).max(scan.grid);
+            ends.extend((piece..steps).step_by(piece));
         }
         // Where the setpoints become the reference's again (shifted in time): from one rejoin window after it,
         // the run is checked at every piece for having rejoined the reference ([`resim::Join`]).
