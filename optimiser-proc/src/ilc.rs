@@ -56,6 +56,17 @@ pub struct Signals {
     pub y: [Vec<f64>; 3],
 }
 
+impl Signals {
+    /// Append the signals of the run's next steps.
+    pub fn append(&mut self, next: Signals) {
+        self.s.extend(next.s);
+        for a in 0..3 {
+            self.u[a].extend_from_slice(&next.u[a]);
+            self.y[a].extend_from_slice(&next.y[a]);
+        }
+    }
+}
+
 /// The decimation stride of a run with time step `dt` (s).
 pub fn stride(dt: f64) -> usize {
     ((SAMPLE_S / dt).round() as usize).max(1)
@@ -65,12 +76,26 @@ impl Signals {
     /// Samples every `stride`-th step of a run of `traj`: the command u = p(s) − p_nominal(s) is the
     /// trajectory's own (the setpoint position at the step's s), the response y = −e.
     pub fn from_samples(traj: &Trajectory, samples: &[ErrorSample], stride: usize) -> Self {
+        Self::from_samples_at(traj, samples, 0, stride)
+    }
+
+    /// [`Self::from_samples`] of the steps `first`.. of a run, `samples` holding those steps: the samples whose
+    /// step is a multiple of `stride`, so that the signals of a run's parts, appended ([`Self::append`]), are
+    /// those of the whole run.
+    pub fn from_samples_at(
+        traj: &Trajectory,
+        samples: &[ErrorSample],
+        first: usize,
+        stride: usize,
+    ) -> Self {
+        let stride = stride.max(1);
         let mut out = Signals {
             s: Vec::new(),
             u: Default::default(),
             y: Default::default(),
         };
-        for r in samples.iter().step_by(stride.max(1)) {
+        let skip = (stride - first % stride) % stride;
+        for r in samples.iter().skip(skip).step_by(stride) {
             out.s.push(r.s);
             let u = traj.path.position(r.s) - traj.path.nominal_position(r.s);
             let y = -r.error;

@@ -257,11 +257,12 @@ impl RunSink {
         })
     }
 
-    /// Continue a run stopped after `samples.len()` steps (its sink finished there, `files` with its records so
-    /// far): the next steps are appended to the same files, as if the sink had never been finished.
+    /// Continue a run of `steps` steps that was stopped (its sink finished, `files` with its records so far):
+    /// the next steps are appended to the same files as if the sink had never been finished; its samples are
+    /// those of the next steps only (room for `rest` of them).
     pub fn resume(
         files: RunFiles,
-        samples: Vec<ErrorSample>,
+        rest: usize,
         steps: usize,
         every: usize,
         job_speed: f64,
@@ -275,8 +276,7 @@ impl RunSink {
         };
         let run = open(&files.run_csv)?;
         let tcp = open(&files.tcp_csv)?;
-        let mut samples = samples;
-        samples.reserve(steps.saturating_sub(samples.len()));
+        let samples = Vec::with_capacity(rest);
         Ok(Self {
             run,
             tcp,

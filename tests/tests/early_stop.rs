@@ -7,8 +7,8 @@
 //! stop.
 //!
 //! A resumable trial (`Workflow::trial_resumable`, the ILC's line search) stops the same way with the peers'
-//! state saved; completed, it is the whole run bit for bit (samples, run CSV and TCP CSV); with `--full-runs`
-//! it runs whole and is logged exactly as the stopped one.
+//! state saved; completed, it is the whole run bit for bit (ILC signals, run CSV and TCP CSV, which hold every
+//! step); with `--full-runs` it runs whole and is logged exactly as the stopped one.
 
 use cosim_tests::*;
 use job::Stage;
@@ -95,34 +95,37 @@ fn a_resumable_trial_completes_to_the_whole_run_bit_for_bit() {
     let mut set = InprocSet::start(&job("tests/jobs/short.toml"), "flexible", "dexel").unwrap();
     let params = optimiser_proc::workflow::WorkflowParams::from_job(&set.job);
     let traj = set.trajectory.clone();
+    let set_dt = set.job.dt();
     let (initial, whole_csv, stopped, completed, full_runs) = {
         let mut wf = set.workflow(&out, params);
         let initial = wf.initial(&traj).unwrap();
         let whole_csv = std::fs::read(&initial.files.run_csv).unwrap();
         let whole_tcp = std::fs::read(&initial.files.tcp_csv).unwrap();
         let a = initial.metrics.accumulated_error_mm2;
+        let stride = optimiser_proc::ilc::stride(set_dt);
         let Trial::Suspended(p) = wf
-            .trial_resumable(&traj, Stage::Compensated, 1, 0.5 * a, 7)
+            .trial_resumable(&traj, Stage::Compensated, 1, 0.5 * a, 7, stride)
             .unwrap()
         else {
             panic!("the trial against half the error was not stopped");
         };
-        let at = p.samples().len();
+        let at = p.steps_run();
         // Another run between the stop and the completion (the next trial of a line search).
         wf.trial(&traj, Stage::Compensated, 2, None, false).unwrap();
-        let (samples, files) = wf.complete(*p).unwrap();
+        let (signals, files) = wf.complete(*p).unwrap();
         let csv = std::fs::read(&files.run_csv).unwrap();
         let tcp = std::fs::read(&files.tcp_csv).unwrap();
         wf.params.checkpoints = false;
         let full = wf
-            .trial_resumable(&traj, Stage::Compensated, 3, 0.5 * a, 7)
+            .trial_resumable(&traj, Stage::Compensated, 3, 0.5 * a, 7, stride)
             .unwrap();
         let logs = wf.summary.runs.clone();
+        let whole = optimiser_proc::ilc::Signals::from_samples(&traj, &initial.samples, stride);
         (
             initial,
             (whole_csv, whole_tcp),
             (at, logs[1].clone()),
-            (samples, csv, tcp),
+            (signals == whole, csv, tcp),
             (full, logs[3].clone()),
         )
     };
@@ -132,10 +135,10 @@ fn a_resumable_trial_completes_to_the_whole_run_bit_for_bit() {
     println!("stopped after {at} of {n} steps, completed; log {log:?}");
     assert!(at < n, "stopped before the end");
     assert!(log.stopped_at_mm.is_some());
-    let (samples, csv, tcp) = completed;
+    let (same_signals, csv, tcp) = completed;
     assert!(
-        samples[..] == initial.samples[..],
-        "completed: the whole run's samples, bit for bit"
+        same_signals,
+        "completed: the whole run's ILC signals, bit for bit"
     );
     assert!(
         csv == whole_csv.0,

@@ -130,7 +130,7 @@ impl<T: Transport> Workflow<'_, T> {
         let (mut accepted, mut sims) = (0, 0);
         let budget = 2 * max_iterations;
         while accepted < max_iterations && sims < budget {
-            let fir = ilc::identify(&self.ready(&mut runs, stride)?, n_taps);
+            let fir = ilc::identify(&self.ready(&mut runs)?, n_taps);
             let base: Vec<Vector3<f64>> = best.trajectory.path.node_displacements().to_vec();
             let mut mirrored = best.trajectory.clone();
             mirror_in(&mut mirrored, &best.samples, &p, &ranges)?;
@@ -193,7 +193,7 @@ impl<T: Transport> Workflow<'_, T> {
         }
         // (The stopped trials are completed only when the feedrate stage will use the model.)
         self.ilc_model = if self.model_needed(&best)? {
-            ilc::identify(&self.ready(&mut runs, stride)?, n_taps).filter(ilc::Fir::usable)
+            ilc::identify(&self.ready(&mut runs)?, n_taps).filter(ilc::Fir::usable)
         } else {
             None
         };
@@ -205,7 +205,6 @@ impl<T: Transport> Workflow<'_, T> {
     fn ready<'r>(
         &mut self,
         runs: &'r mut [RunSignals],
-        stride: usize,
     ) -> Result<Vec<(&'r Signals, &'r Signals)>, StageError> {
         for r in runs
             .iter_mut()
@@ -217,9 +216,7 @@ impl<T: Transport> Workflow<'_, T> {
                 y: Default::default(),
             };
             if let RunSignals::Pending(p) = std::mem::replace(r, RunSignals::Ready(empty)) {
-                let traj = p.trajectory().clone();
-                let (samples, _files) = self.complete(*p)?;
-                *r = RunSignals::Ready(Signals::from_samples(&traj, &samples, stride));
+                *r = RunSignals::Ready(self.complete(*p)?.0);
             }
         }
         let ready: Vec<&Signals> = runs
@@ -275,7 +272,8 @@ impl<T: Transport> Workflow<'_, T> {
             let first = match shortcut {
                 Shortcut::Suspend => {
                     let id = SUSPEND_ID - (next - k) as u64;
-                    self.trial_resumable(&trajs[0], stage, *sims + 1, before, id)
+                    let stride = ilc::stride(self.job.dt());
+                    self.trial_resumable(&trajs[0], stage, *sims + 1, before, id, stride)
                 }
                 _ => self.trial(&trajs[0], stage, *sims + 1, all.then_some(before), all),
             };

@@ -139,25 +139,23 @@ pub enum Trial {
     },
 }
 
-/// A trial stopped before its end and kept resumable: its trajectory, its samples and files up to the stop,
-/// the peers' state there saved under checkpoint `id`.
+/// A trial stopped before its end and kept resumable: its trajectory, its files and its ILC signals
+/// ([`crate::ilc::Signals`], every `stride`-th step: not the samples, 56 B a step) up to the stop, the peers'
+/// state there saved under checkpoint `id`.
 pub struct Pending {
     traj: Trajectory,
-    samples: Vec<ErrorSample>,
+    signals: crate::ilc::Signals,
+    stride: usize,
+    at: usize,
     files: RunFiles,
     id: u64,
     steps: usize,
 }
 
 impl Pending {
-    /// The trajectory of the run.
-    pub fn trajectory(&self) -> &Trajectory {
-        &self.traj
-    }
-
-    /// The samples of its steps so far.
-    pub fn samples(&self) -> &[ErrorSample] {
-        &self.samples
+    /// The number of steps run before the stop.
+    pub fn steps_run(&self) -> usize {
+        self.at
     }
 }
 
@@ -449,6 +447,7 @@ impl<T: Transport> Workflow<'_, T> {
     /// it is completed — bit for bit the whole run — only if its whole run is needed ([`Self::complete`]).
     /// Without checkpoints (`--full-runs`, or peers that keep none) it runs to its end and is judged as if it
     /// had stopped ([`Self::judge`]): the same log, the same decision.
+    #[allow(clippy::too_many_arguments)]
     pub fn trial_resumable(
         &mut self,
         traj: &Trajectory,
@@ -456,6 +455,7 @@ impl<T: Transport> Workflow<'_, T> {
         iteration: usize,
         bound_mm2: f64,
         id: u64,
+        stride: usize,
     ) -> Result<Trial, StageError> {
         let plan = RunPlan {
             stop_at_mm2: Some(bound_mm2),
@@ -476,7 +476,9 @@ impl<T: Transport> Workflow<'_, T> {
         );
         Ok(Trial::Suspended(Box::new(Pending {
             traj: traj.clone(),
-            samples: run.samples,
+            signals: crate::ilc::Signals::from_samples(traj, &run.samples, stride),
+            stride,
+            at: run.samples.len(),
             files: run.files,
             id,
             steps: run.steps,
@@ -510,10 +512,11 @@ impl<T: Transport> Workflow<'_, T> {
         }
     }
 
-    /// Run a [`Trial::Suspended`] trial to its end: its samples and files, bit for bit those of its whole run.
-    pub fn complete(&mut self, p: Pending) -> Result<(Vec<ErrorSample>, RunFiles), StageError> {
+    /// Run a [`Trial::Suspended`] trial to its end: its ILC signals and files, bit for bit those of its whole
+    /// run.
+    pub fn complete(&mut self, p: Pending) -> Result<(crate::ilc::Signals, RunFiles), StageError> {
         let dt = self.job.dt();
-        let at = p.samples.len();
+        let at = p.at;
         let mut setpoints = crate::plan::stream(&p.traj, dt)?;
         if at > 0 {
             setpoints.nth(at - 1);
@@ -521,7 +524,7 @@ impl<T: Transport> Workflow<'_, T> {
         let io = |(path, e): (PathBuf, std::io::Error)| io_err(&path, e);
         let mut sink = RunSink::resume(
             p.files,
-            p.samples,
+            p.steps.saturating_sub(at),
             p.steps,
             self.params.record_every,
             self.job.spindle_speed(),
@@ -539,7 +542,12 @@ impl<T: Transport> Workflow<'_, T> {
             &mut sink,
         )?;
         tracing::debug!(from = at, steps = p.steps, "stopped trial completed");
-        sink.finish().map_err(io)
+        let (rest, files) = sink.finish().map_err(io)?;
+        let mut signals = p.signals;
+        signals.append(crate::ilc::Signals::from_samples_at(
+            &p.traj, &rest, at, p.stride,
+        ));
+        Ok((signals, files))
     }
 
     /// Log a trial stopped at `stop` (its `samples` up to there) as one co-simulation of `stage`.
