@@ -231,30 +231,17 @@ impl RunSink {
         every: usize,
         job_speed: f64,
     ) -> Result<Self, (PathBuf, std::io::Error)> {
-        let open = |p: &Path| -> Result<BufWriter<std::fs::File>, (PathBuf, std::io::Error)> {
+        let mut sink = Self::open(files, steps, steps, every, job_speed, |p| {
             if let Some(d) = p.parent() {
-                std::fs::create_dir_all(d).map_err(|e| (d.to_path_buf(), e))?;
+                std::fs::create_dir_all(d)?;
             }
-            let f = std::fs::File::create(p).map_err(|e| (p.to_path_buf(), e))?;
-            Ok(BufWriter::with_capacity(1 << 16, f))
-        };
-        let mut run = open(&files.run_csv)?;
-        let mut tcp = open(&files.tcp_csv)?;
-        let head = writeln!(run, "{RUN_COLUMNS}").map_err(|e| (files.run_csv.clone(), e));
-        head?;
-        let head = writeln!(tcp, "{}", ipc_types::csv::TCP_COLUMNS);
-        head.map_err(|e| (files.tcp_csv.clone(), e))?;
-        Ok(Self {
-            run,
-            tcp,
-            files,
-            steps,
-            every: every.max(1),
-            job_speed,
-            samples: Vec::with_capacity(steps),
-            line: String::with_capacity(512),
-            failed: None,
-        })
+            std::fs::File::create(p)
+        })?;
+        let head = writeln!(sink.run, "{RUN_COLUMNS}");
+        head.map_err(|e| (sink.files.run_csv.clone(), e))?;
+        let head = writeln!(sink.tcp, "{}", ipc_types::csv::TCP_COLUMNS);
+        head.map_err(|e| (sink.files.tcp_csv.clone(), e))?;
+        Ok(sink)
     }
 
     /// Continue a run of `steps` steps that was stopped (its sink finished, `files` with its records so far):
@@ -267,16 +254,26 @@ impl RunSink {
         every: usize,
         job_speed: f64,
     ) -> Result<Self, (PathBuf, std::io::Error)> {
-        let open = |p: &Path| -> Result<BufWriter<std::fs::File>, (PathBuf, std::io::Error)> {
-            let f = std::fs::OpenOptions::new()
-                .append(true)
-                .open(p)
-                .map_err(|e| (p.to_path_buf(), e))?;
+        Self::open(files, rest, steps, every, job_speed, |p| {
+            std::fs::OpenOptions::new().append(true).open(p)
+        })
+    }
+
+    /// The sink over the two files of `files` opened by `open`, with room for `room` samples.
+    fn open(
+        files: RunFiles,
+        room: usize,
+        steps: usize,
+        every: usize,
+        job_speed: f64,
+        open: impl Fn(&Path) -> std::io::Result<std::fs::File>,
+    ) -> Result<Self, (PathBuf, std::io::Error)> {
+        let writer = |p: &Path| -> Result<BufWriter<std::fs::File>, (PathBuf, std::io::Error)> {
+            let f = open(p).map_err(|e| (p.to_path_buf(), e))?;
             Ok(BufWriter::with_capacity(1 << 16, f))
         };
-        let run = open(&files.run_csv)?;
-        let tcp = open(&files.tcp_csv)?;
-        let samples = Vec::with_capacity(rest);
+        let run = writer(&files.run_csv)?;
+        let tcp = writer(&files.tcp_csv)?;
         Ok(Self {
             run,
             tcp,
@@ -284,7 +281,7 @@ impl RunSink {
             steps,
             every: every.max(1),
             job_speed,
-            samples,
+            samples: Vec::with_capacity(room),
             line: String::with_capacity(512),
             failed: None,
         })
