@@ -6,12 +6,36 @@
 
 use ipc_types::Transport;
 use job::Stage;
+use nalgebra::Vector3;
 use trajectory::Trajectory;
 
 use crate::sections::{narrow_to_cut, nominal_sections};
 
 use super::runs::RunPlan;
 use super::{resim, Simulated, StageError, Workflow};
+
+/// How far before the nominal engagement less the cut margin the first node a compensation moves may lie (m
+/// of s): the deflected tool may meet the stock a little before its nominal engagement.
+const ENTRY_SLACK: f64 = 0.5e-3;
+
+/// The first step whose setpoint changes when the nodes of `traj` at s ≥ `s_from` (m) move: where the spline
+/// segments those nodes shape begin (a displacement of each on every axis, [`resim::first_difference`]).
+/// `None` when no node lies there.
+fn first_shaped(traj: &Trajectory, s_from: f64, dt: f64) -> Result<Option<usize>, StageError> {
+    let path = &traj.path;
+    if !path.node_abscissae().iter().any(|s| *s >= s_from) {
+        return Ok(None);
+    }
+    let moved: Vec<Vector3<f64>> = path
+        .node_abscissae()
+        .iter()
+        .zip(path.node_displacements())
+        .map(|(s, d)| if *s >= s_from { d.add_scalar(1e-6) } else { *d })
+        .collect();
+    let mut other = traj.clone();
+    other.path.set_node_displacements(&moved)?;
+    resim::first_difference(traj, &other, dt)
+}
 
 impl<T: Transport> Workflow<'_, T> {
     /// Stage 1: the trajectory as the CAM gave it. Fixes the common station range to the nominal engagement
@@ -20,15 +44,13 @@ impl<T: Transport> Workflow<'_, T> {
         self.station_range = self.cosim.engagement().map(|e| (e[0], e[1]));
         self.summary.station_range_mm = self.station_range.map(|(a, b)| [a * 1e3, b * 1e3]);
         let nominal = nominal_sections(&traj.path, self.station_range, self.job.program.as_ref());
-        // A checkpoint a little before the first node a compensation may move (the nominal engagement less the
-        // cut margin and a lead): the later runs whose setpoints begin as this one's start there ([`resim`]).
+        // A checkpoint at the first setpoint that the first node a compensation may move shapes (the nominal
+        // engagement less the cut margin and a slack): the later runs whose setpoints begin as this one's start
+        // there ([`resim`]).
         let save = match self.station_range {
             Some((s_in, _)) => {
-                let target = s_in - self.params.compensation.cut_margin - resim::LEAD;
-                let dt = self.job.dt();
-                match trajectory::setpoints(&traj.path, &traj.profile, dt)?
-                    .position(|x| x.s >= target)
-                {
+                let target = s_in - self.params.compensation.cut_margin - ENTRY_SLACK;
+                match first_shaped(traj, target, self.job.dt())? {
                     Some(k) if k > 0 => vec![(k, 1)],
                     _ => Vec::new(),
                 }
@@ -42,6 +64,7 @@ impl<T: Transport> Workflow<'_, T> {
             suspend: None,
         };
         let run = self.run_once(traj, &plan)?;
+        self.summary.program_steps = run.steps;
         if nominal.len() > 1 {
             // Several passes: keep where the initial run cut (the stock carries over from pass to pass).
             let (kept, air) = narrow_to_cut(&nominal, &run.samples);

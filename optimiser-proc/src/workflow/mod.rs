@@ -303,6 +303,8 @@ impl<'a, T: Transport> Workflow<'a, T> {
             runs: Vec::new(),
             co_simulations: 0,
             wall_s: 0.0,
+            other_steps: 0,
+            program_steps: 0,
             feedrate: None,
             window_study: None,
         };
@@ -380,6 +382,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             accumulated_error_mm2: metrics.accumulated_error_mm2,
             share_below_threshold: metrics.share_below_threshold,
             wall_s: run.wall_s,
+            steps_run: run.steps_run,
             stopped_at_mm: None,
             joined_at_mm: run.joined.map(|s| s * 1e3),
         };

@@ -105,6 +105,7 @@ impl<T: Transport> Workflow<'_, T> {
             from = *k;
         }
         tracing::debug!("reference run: checkpoints before steps {at:?}");
+        self.summary.other_steps += from;
         self.reference = Some(Reference {
             sim: sim.clone(),
             steps: at,

@@ -68,6 +68,8 @@ pub(super) struct StopScan {
     grid: usize,
     next: usize,
     steps: usize,
+    /// The step and the stations' sum of the last [`StopScan::predict`].
+    last: Option<(usize, f64)>,
 }
 
 impl StopScan {
@@ -78,7 +80,42 @@ impl StopScan {
             grid,
             next: grid,
             steps,
+            last: None,
         }
+    }
+
+    /// The grid step half way to where the stations' sum over `samples` (the run's first steps) is expected to
+    /// reach `bound` (mm²), at its growth since the last call: a piece of the run may end there, so that a run
+    /// that stops ends near where it stops instead of at the next fixed boundary. At least the next grid step
+    /// not checked yet; `None` on the first call and while the sum does not grow. Only where the run's pieces
+    /// end depends on it, never where it stops ([`StopScan::scan`] covers every grid step).
+    pub fn predict(
+        &mut self,
+        samples: &[ErrorSample],
+        bound: f64,
+        params: &crate::metrics::MetricsParams,
+        sections: Option<&[crate::sections::CutSection]>,
+    ) -> Option<usize> {
+        let at = samples.len();
+        let lb = crate::sections::accumulated_lower_bound(samples, params, sections);
+        let (a0, l0) = self.last.replace((at, lb))?;
+        if at <= a0 || lb <= l0 || lb >= bound {
+            return None;
+        }
+        // Half the way to the crossing at that growth (the growth of a rejected trial's error changes along the
+        // cut): the pieces then halve toward the stop, about log₂ of its distance in grid steps of them.
+        let rate = (lb - l0) / (at - a0) as f64;
+        let half = ((bound - lb) / rate / 2.0).ceil();
+        let k = if half < self.steps as f64 {
+            at + half as usize
+        } else {
+            self.steps
+        };
+        Some(
+            (k.div_ceil(self.grid) * self.grid)
+                .max(self.next)
+                .min(self.steps),
+        )
     }
 
     /// The first grid step not checked yet, up to the end of `samples` (the run's first steps), before which
@@ -113,6 +150,8 @@ pub(super) struct RunOutput {
     pub files: RunFiles,
     pub steps: usize,
     pub wall_s: f64,
+    /// The steps co-simulated (the rest copied from a reference or never run).
+    pub steps_run: usize,
     pub stopped: Option<Stopped>,
     /// Where it rejoined its reference (commanded abscissa, m), the rest spliced from the reference.
     pub joined: Option<f64>,
@@ -193,6 +232,11 @@ pub(super) fn run_piece<T: Transport>(
     Ok(())
 }
 
+/// The fewest steps between a run's checkpoint and its first changed setpoint for a checkpoint there
+/// ([`resim::Reference::lazy`]): a save costs a piece boundary and a copy of the peers' state, about as much
+/// as a few steps.
+const LAZY_MIN: usize = 100;
+
 /// The stop grid ([`StopScan`]): about this many grid steps per run, at least [`MIN_PIECE`] steps apart.
 const PIECES: usize = 100;
 const MIN_PIECE: usize = 500;
@@ -240,7 +284,7 @@ impl<T: Transport> Workflow<'_, T> {
         // Far enough after the checkpoint, the first setpoint that differs from the reference's gets a
         // checkpoint of its own for the next runs ([`resim::Reference::lazy`]).
         let lazy = k0.filter(|k| {
-            *k >= first + MIN_PIECE
+            *k >= first + LAZY_MIN
                 && *k < steps
                 && self.reference.as_ref().is_some_and(|r| r.lazy != Some(*k))
         });
@@ -281,7 +325,17 @@ impl<T: Transport> Workflow<'_, T> {
         let (mut at, mut stopped, mut joined) = (first, None, None);
         // No splice before this step of the reference: the last of a later cut through the re-simulated part.
         let mut blocked_until: Option<usize> = None;
-        for end in ends {
+        // The ends predicted for a stop ([`StopScan::predict`]), between the fixed ones: no splice is looked for
+        // there, so that where a run rejoins its reference does not depend on them.
+        let mut predicted: Vec<usize> = Vec::new();
+        if let Some(bound) = stop_at {
+            let sections = self.sections.as_deref();
+            scan.predict(sink.samples(), bound, &self.params.metrics, sections);
+        }
+        let mut next_end = 0;
+        while next_end < ends.len() {
+            let end = ends[next_end];
+            next_end += 1;
             run_piece(self.cosim, at, end, dt, &mut setpoints, &ahead, &mut sink)?;
             at = end;
             for (_, id) in save.iter().filter(|(k, _)| *k == at) {
@@ -306,11 +360,17 @@ impl<T: Transport> Workflow<'_, T> {
                     stopped = Some(st);
                     break;
                 }
+                let m = &self.params.metrics;
+                if let Some(k) = scan.predict(sink.samples(), bound, m, sections) {
+                    if k > at && ends.get(next_end).is_some_and(|e| k < *e) {
+                        ends.insert(next_end, k);
+                        predicted.push(k);
+                    }
+                }
             }
-            if let Some(j) = join
-                .as_ref()
-                .filter(|j| at < steps && at >= j.from.max(first) + window)
-            {
+            if let Some(j) = join.as_ref().filter(|j| {
+                at < steps && at >= j.from.max(first) + window && !predicted.contains(&at)
+            }) {
                 let recent = &sink.samples()[at - window..at];
                 let (t_last, s_m) = (recent[window - 1].t, recent[window - 1].s);
                 let j0 = j.splice_from(t_last);
@@ -365,6 +425,7 @@ impl<T: Transport> Workflow<'_, T> {
             files,
             steps,
             wall_s,
+            steps_run: at - first,
             stopped,
             joined,
         })
@@ -435,7 +496,13 @@ impl<T: Transport> Workflow<'_, T> {
         };
         let mut samples = run.samples;
         samples.truncate(stop.step);
-        self.log_stopped(&samples, &stop, stage, iteration, run.wall_s);
+        self.log_stopped(
+            &samples,
+            &stop,
+            stage,
+            iteration,
+            (run.wall_s, run.steps_run),
+        );
         Ok(Trial::Stopped {
             samples,
             files: Arc::new(run.files),
@@ -472,7 +539,7 @@ impl<T: Transport> Workflow<'_, T> {
             &stop,
             stage,
             iteration,
-            run.wall_s,
+            (run.wall_s, run.steps_run),
         );
         Ok(Trial::Suspended(Box::new(Pending {
             traj: traj.clone(),
@@ -500,7 +567,8 @@ impl<T: Transport> Workflow<'_, T> {
         let sections = self.sections.as_deref();
         match StopScan::new(run.steps).scan(&run.samples, bound_mm2, m, sections) {
             Some(st) => {
-                self.log_stopped(&run.samples[..st.step], &st, stage, iteration, run.wall_s);
+                let cost = (run.wall_s, run.steps_run);
+                self.log_stopped(&run.samples[..st.step], &st, stage, iteration, cost);
                 Ok(Trial::Rejected {
                     samples: run.samples,
                     files: run.files,
@@ -542,6 +610,7 @@ impl<T: Transport> Workflow<'_, T> {
             &mut sink,
         )?;
         tracing::debug!(from = at, steps = p.steps, "stopped trial completed");
+        self.summary.other_steps += p.steps - at;
         let (rest, files) = sink.finish().map_err(io)?;
         let mut signals = p.signals;
         signals.append(crate::ilc::Signals::from_samples_at(
@@ -550,14 +619,15 @@ impl<T: Transport> Workflow<'_, T> {
         Ok((signals, files))
     }
 
-    /// Log a trial stopped at `stop` (its `samples` up to there) as one co-simulation of `stage`.
+    /// Log a trial stopped at `stop` (its `samples` up to there) as one co-simulation of `stage` that took
+    /// `cost` (wall time in s, steps co-simulated).
     fn log_stopped(
         &mut self,
         samples: &[ErrorSample],
         stop: &Stopped,
         stage: Stage,
         iteration: usize,
-        wall_s: f64,
+        cost: (f64, usize),
     ) {
         let m = &self.params.metrics;
         let passed = crate::sections::passed_stations(samples, m, self.sections.as_deref());
@@ -568,7 +638,8 @@ impl<T: Transport> Workflow<'_, T> {
             cord_error_um: crate::metrics::cord_error(samples).map_or(0.0, |p| p.error_m * 1e6),
             accumulated_error_mm2: stop.lower_bound_mm2,
             share_below_threshold: below as f64 / passed.len().max(1) as f64,
-            wall_s,
+            wall_s: cost.0,
+            steps_run: cost.1,
             stopped_at_mm: Some(stop.s_m * 1e3),
             joined_at_mm: None,
         };

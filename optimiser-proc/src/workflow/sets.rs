@@ -371,6 +371,7 @@ fn run<T: Transport>(
         files,
         steps,
         wall_s,
+        steps_run: steps,
         stopped: None,
         joined: None,
     }))

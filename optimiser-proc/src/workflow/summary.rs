@@ -43,6 +43,10 @@ pub struct RunLog {
     /// byte-identical across reruns).
     #[serde(skip)]
     pub wall_s: f64,
+    /// The steps it co-simulated (the rest copied from a reference, or never run when it stopped): written to
+    /// `timings.json` only.
+    #[serde(skip)]
+    pub steps_run: usize,
 }
 
 /// What the feedrate stage found and chose (`summary.json` → `feedrate`).
@@ -164,6 +168,13 @@ pub struct Summary {
     /// Wall time so far (s): written to `timings.json`, not to `summary.json`.
     #[serde(skip)]
     pub wall_s: f64,
+    /// Steps co-simulated outside the runs of `runs`: stopped trials completed, a reference's run up to its
+    /// checkpoints (`timings.json`).
+    #[serde(skip)]
+    pub other_steps: usize,
+    /// Steps of the initial run's program (`timings.json`: the unit of its work ratio).
+    #[serde(skip)]
+    pub program_steps: usize,
     /// Feedrate stage details, once it ran.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub feedrate: Option<FeedrateReport>,
@@ -180,13 +191,15 @@ impl Summary {
     }
 
     /// `timings.json`: the wall times kept out of `summary.json` — the total so far (`wall_s`) and each
-    /// co-simulation's (`runs`: stage, iteration, `wall_s`, in the order of `summary.json`'s `runs`).
+    /// co-simulation's (`runs`: stage, iteration, `wall_s`, in the order of `summary.json`'s `runs`) — and the
+    /// steps co-simulated (`steps_run`, each run's and in all, and `work_ratio`: in runs of the program).
     pub fn timings_json(&self) -> std::io::Result<String> {
         #[derive(Serialize)]
         struct RunTiming {
             stage: Stage,
             iteration: usize,
             wall_s: f64,
+            steps_run: usize,
         }
         #[derive(Serialize)]
         struct Timings {
@@ -194,11 +207,19 @@ impl Summary {
             /// The optimiser's peak resident memory so far (MB, Linux `VmHWM`; absent elsewhere).
             #[serde(skip_serializing_if = "Option::is_none")]
             peak_rss_mb: Option<f64>,
+            /// Every step co-simulated so far (the runs', completions and references' included) …
+            steps_run: usize,
+            /// … over the steps of one run of the program: the workflow's work in co-simulations, a
+            /// measure that does not depend on the machine's load.
+            work_ratio: f64,
             runs: Vec<RunTiming>,
         }
+        let steps_run = self.runs.iter().map(|r| r.steps_run).sum::<usize>() + self.other_steps;
         let t = Timings {
             wall_s: self.wall_s,
             peak_rss_mb: peak_rss_mb(),
+            steps_run,
+            work_ratio: steps_run as f64 / self.program_steps.max(1) as f64,
             runs: self
                 .runs
                 .iter()
@@ -206,6 +227,7 @@ impl Summary {
                     stage: r.stage,
                     iteration: r.iteration,
                     wall_s: r.wall_s,
+                    steps_run: r.steps_run,
                 })
                 .collect(),
         };
