@@ -1,6 +1,7 @@
 //! A line-search trial stopped once it can no longer beat its bound (`optimiser_proc::workflow::runs`): on the
 //! short paper-case pass (flexible robot, dexel cutter), a trial of the initial trajectory against half its
-//! accumulated error stops before the end, its samples are bit for bit the first steps of the whole run, and the
+//! accumulated error stops before the end (its last piece ending within two steps of the stop grid after the
+//! stop), its samples are bit for bit the first steps of the whole run, and the
 //! error it reports (the stations passed) lies between the bound and the whole run's accumulated error; against
 //! twice that error it runs to its end, in pieces, and gives the whole run's samples and metrics exactly. With
 //! `--full-runs` (`checkpoints = false`) it runs to its end and is rejected with its samples up to the same
@@ -24,6 +25,7 @@ fn a_stopped_trial_is_a_prefix_of_the_whole_run_and_bounds_its_error() {
         let mut wf = set.workflow(&out, params);
         let initial = wf.initial(&traj).unwrap();
         let a = initial.metrics.accumulated_error_mm2;
+        let start = wf.reference.as_ref().map_or(0, |r| r.steps[0]);
         let stopped = wf
             .trial(&traj, Stage::Compensated, 1, Some(0.5 * a), false)
             .unwrap();
@@ -37,7 +39,7 @@ fn a_stopped_trial_is_a_prefix_of_the_whole_run_and_bounds_its_error() {
         let logs = wf.summary.runs.clone();
         (
             initial,
-            (stopped, logs[1].clone()),
+            (stopped, logs[1].clone(), start),
             done,
             (full_runs, logs[3].clone()),
         )
@@ -46,16 +48,26 @@ fn a_stopped_trial_is_a_prefix_of_the_whole_run_and_bounds_its_error() {
     let a = initial.metrics.accumulated_error_mm2;
     let n = initial.samples.len();
 
-    let (Trial::Stopped { samples, .. }, log) = stopped else {
+    let (Trial::Stopped { samples, .. }, log, start) = stopped else {
         panic!("the trial against half the error ran to its end");
     };
     println!(
-        "stopped at step {} of {n} (s = {:?} mm): ≥ {} mm² of {a} mm²",
+        "stopped at step {} of {n} (s = {:?} mm): ≥ {} mm² of {a} mm²; ran steps {start}..{}",
         samples.len(),
         log.stopped_at_mm,
-        log.accumulated_error_mm2
+        log.accumulated_error_mm2,
+        start + log.steps_run
     );
     assert!(samples.len() < n, "stopped before the end");
+    // Its pieces end where the stop is expected (`StopScan::predict`): the run ends within two steps of the
+    // stop grid after its stop, where its fixed pieces alone (a twelfth of the run) would end later.
+    let grid = (n / 100).max(500);
+    let end = start + log.steps_run;
+    assert!(
+        end >= samples.len() && end <= samples.len() + 2 * grid,
+        "ended at step {end}, the stop at {} (grid {grid})",
+        samples.len()
+    );
     assert!(
         samples[..] == initial.samples[..samples.len()],
         "a prefix of the whole run, bit for bit"

@@ -50,8 +50,9 @@ impl<T: Transport> Workflow<'_, T> {
         let save = match self.station_range {
             Some((s_in, _)) => {
                 let target = s_in - self.params.compensation.cut_margin - ENTRY_SLACK;
+                // (Not worth a checkpoint within the first steps.)
                 match first_shaped(traj, target, self.job.dt())? {
-                    Some(k) if k > 0 => vec![(k, 1)],
+                    Some(k) if k >= super::runs::LAZY_MIN => vec![(k, 1)],
                     _ => Vec::new(),
                 }
             }

@@ -235,7 +235,7 @@ pub(super) fn run_piece<T: Transport>(
 /// The fewest steps between a run's checkpoint and its first changed setpoint for a checkpoint there
 /// ([`resim::Reference::lazy`]): a save costs a piece boundary and a copy of the peers' state, about as much
 /// as a few steps.
-const LAZY_MIN: usize = 100;
+pub(super) const LAZY_MIN: usize = 100;
 
 /// The stop grid ([`StopScan`]): about this many grid steps per run, at least [`MIN_PIECE`] steps apart.
 const PIECES: usize = 100;
