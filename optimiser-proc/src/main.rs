@@ -332,7 +332,8 @@ fn run_stages<T: ipc_types::Transport>(
         wf.export(*stage, last)?;
         tracing::debug!("export done");
     }
-    // (The figures were drawn after each stage.)
+    // (The figures were drawn after each stage, on a thread of their own.)
+    wf.finish_figures()?;
     wf.write_summary()?;
     Ok(wf.summary.clone())
 }

@@ -95,6 +95,8 @@ impl<T: Transport> Workflow<'_, T> {
         self.wrote(&[&setpoints]);
         rest?;
         tracing::debug!("corrected program and setpoints written");
+        // (The report inlines the figures.)
+        self.finish_figures()?;
         self.write_report(sim)
     }
 

@@ -15,8 +15,8 @@
 //! `corrected_setpoints.csv`). What `summary.json` holds, and the terminal tables, are in [`summary`].
 //!
 //! After every stage the results folder is brought up to date — one CSV per stage run, `summary.json` with
-//! `stages.<name>` metrics and gains and the Table 2 gains, the figures of the stages so far — so a later
-//! failure keeps what earlier stages wrote. Every run is evaluated on the same stations: the job's nominal
+//! `stages.<name>` metrics and gains and the Table 2 gains, the figures of the stages so far (drawn on a thread
+//! of their own while the next stage runs, [`figures`]) — so a later failure keeps what earlier stages wrote. Every run is evaluated on the same stations: the job's nominal
 //! engagement range, reported by cutter-proc in the handshake ([`crate::metrics`], "Common station range").
 //!
 //! # Shorter runs
@@ -45,6 +45,7 @@ use summary::{RunLog, StageStatus, Summary};
 
 mod compensated;
 mod export;
+mod figures;
 mod initial;
 pub mod manifest;
 pub mod optimised;
@@ -222,32 +223,11 @@ pub struct Workflow<'a, T: Transport> {
     pub reference: Option<resim::Reference>,
     /// Helper process sets (`--jobs N`, [`sets`]): none by default.
     pub helpers: Option<sets::HelperSets>,
-    /// The spindle series of the finished stages' runs, by run CSV (read back once for all the figures drawn
-    /// after the stages, [`crate::plots::read_spindle_series`]).
-    spindle: std::cell::RefCell<Vec<(PathBuf, Arc<crate::plots::SpindleSeries>)>>,
+    /// The figures of the stages finished so far, drawn on a thread of their own ([`figures`]).
+    figures: figures::Figures,
     /// The feedrate stage runs that follow the compensation (one per moving-average window): with them the
     /// compensation stage knows whether its ILC model will be used ([`Self::model_needed`]). Empty: unknown.
     pub feedrate: Vec<optimised::FeedrateParams>,
-}
-
-/// Points of one curve of a figure at most (a long run's curve keeps the largest value of each run of k
-/// consecutive points): about 16 per pixel column of the figures, so the PNG is drawn as from every point.
-const MAX_PLOT_POINTS: usize = 20_000;
-
-/// `pts` thinned to at most `max` points: of each run of k = ⌈n / max⌉ consecutive points, the one of largest
-/// value (the peaks of an error curve stay visible).
-fn thin_peaks(pts: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
-    let k = pts.len().div_ceil(max.max(1)).max(1);
-    if k == 1 {
-        return pts;
-    }
-    pts.chunks(k)
-        .filter_map(|c| {
-            c.iter()
-                .copied()
-                .reduce(|a, b| if b.1 > a.1 { b } else { a })
-        })
-        .collect()
 }
 
 /// The scratch folder of the runs' files inside the results folder.
@@ -327,7 +307,7 @@ impl<'a, T: Transport> Workflow<'a, T> {
             next_run: 1,
             reference: None,
             helpers: None,
-            spindle: Default::default(),
+            figures: Default::default(),
             feedrate: Vec::new(),
         }
     }
@@ -442,13 +422,24 @@ impl<'a, T: Transport> Workflow<'a, T> {
         }
         self.finished.retain(|(n, _)| *n != stage);
         self.finished.push((stage, sim.clone()));
-        tracing::debug!(rss_mb = ?summary::rss_mb(), peak_rss_mb = ?summary::peak_rss_mb(), "before the figures");
-        let figures = self.plot()?;
-        tracing::debug!(rss_mb = ?summary::rss_mb(), peak_rss_mb = ?summary::peak_rss_mb(), "figures done");
-        for f in &figures {
-            self.wrote(&[&f.svg, &f.png]);
-        }
+        // (Drawn on a thread of their own: the next co-simulation does not wait for them, [`figures`].)
+        let files = self.figures.submit(figures::Input {
+            finished: self.finished.clone(),
+            sections: self.sections.clone(),
+            out: self.out.clone(),
+            threshold: self.params.metrics.threshold_m,
+            dt: self.job.dt(),
+        })?;
+        let files: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+        self.wrote(&files);
         self.write_summary()
+    }
+
+    /// Wait until the figures of the finished stages are on disk ([`figures`]).
+    pub fn finish_figures(&mut self) -> Result<(), StageError> {
+        self.figures.finish()?;
+        tracing::debug!(rss_mb = ?summary::rss_mb(), peak_rss_mb = ?summary::peak_rss_mb(), "figures drawn");
+        Ok(())
     }
 
     /// Record what became of a stage (written with the summary).
@@ -485,110 +476,5 @@ impl<'a, T: Transport> Workflow<'a, T> {
         self.write_out("timings.json", &t)?;
         let m = self.out.join(manifest::MANIFEST);
         manifest::write(&self.out, &self.written).map_err(|e| io_err(&m, e))
-    }
-
-    /// Figures of the stages finished so far: error along s, error distribution, speed profile.
-    fn plot(&self) -> Result<Vec<crate::plots::PlotFiles>, StageError> {
-        let sims = &self.finished;
-        let series: Vec<(&str, Vec<(f64, f64)>)> = sims
-            .iter()
-            .map(|(n, s)| {
-                // Over the common station range (the error of the path where the tool meets the stock), else
-                // the in-cut samples.
-                let keep = |r: &ErrorSample| match &self.sections {
-                    Some(secs) => secs.iter().any(|c| match c.stations {
-                        Some((a, b)) => r.s >= a && r.s <= b,
-                        None => r.in_cut && r.s >= c.run.0 && r.s <= c.run.1,
-                    }),
-                    None => r.in_cut,
-                };
-                let pts = s
-                    .samples
-                    .iter()
-                    .filter(|r| keep(r))
-                    .map(|r| (r.s, r.error().norm()))
-                    .collect();
-                (n.name(), thin_peaks(pts, MAX_PLOT_POINTS))
-            })
-            .collect();
-        let hists: Vec<(&str, &crate::metrics::Histogram)> = sims
-            .iter()
-            .map(|(n, s)| (n.name(), &s.metrics.histogram))
-            .collect();
-        let (out, threshold) = (&self.out, self.params.metrics.threshold_m);
-        // (Between the co-simulations the peers wait: the error figures are drawn on a thread of their own
-        // while this one draws the others.)
-        std::thread::scope(|sc| {
-            let first = sc.spawn(|| -> Result<Vec<crate::plots::PlotFiles>, StageError> {
-                let refs: Vec<(&str, &[(f64, f64)])> =
-                    series.iter().map(|(n, p)| (*n, p.as_slice())).collect();
-                let stem = out.join("error_along_s");
-                let along = crate::plots::plot_error_along_s(&stem, &refs, threshold)
-                    .map_err(|e| io_err(&stem, e))?;
-                let stem = out.join("error_distribution");
-                let dist =
-                    crate::plots::plot_distribution(&stem, &hists).map_err(|e| io_err(&stem, e))?;
-                Ok(vec![along, dist])
-            });
-            let rest = self.plot_feed_and_spindle();
-            let mut files = first
-                .join()
-                .unwrap_or_else(|e| std::panic::resume_unwind(e))?;
-            files.extend(rest?);
-            Ok(files)
-        })
-    }
-
-    /// The speed profile and spindle load figures of the stages finished so far ([`Self::plot`]).
-    fn plot_feed_and_spindle(&self) -> Result<Vec<crate::plots::PlotFiles>, StageError> {
-        let sims = &self.finished;
-        let mut files = Vec::new();
-        let dt = self.job.dt();
-        let feeds: Vec<(&str, Vec<(f64, f64)>)> = sims
-            .iter()
-            .map(|(n, s)| {
-                // The profile at the run's steps (every k-th of a long run): s and ṡ as in its setpoints.
-                let profile = &s.trajectory.profile;
-                let steps = s.samples.len();
-                let k = steps.div_ceil(MAX_PLOT_POINTS).max(1);
-                let pts = (0..steps)
-                    .step_by(k)
-                    .map(|i| {
-                        let st = profile.eval(i as f64 * dt);
-                        (st.s, st.s_dot)
-                    })
-                    .collect();
-                (n.name(), pts)
-            })
-            .collect();
-        let refs: Vec<(&str, &[(f64, f64)])> =
-            feeds.iter().map(|(n, p)| (*n, p.as_slice())).collect();
-        let stem = self.out.join("speed_profile");
-        files.push(crate::plots::plot_speed_profile(&stem, &refs).map_err(|e| io_err(&stem, e))?);
-        let spindle = {
-            let mut cache = self.spindle.borrow_mut();
-            cache.retain(|(p, _)| sims.iter().any(|(_, s)| s.files.run_csv == *p));
-            let mut runs = Vec::with_capacity(sims.len());
-            for (n, s) in sims {
-                let csv = &s.files.run_csv;
-                let series = match cache.iter().find(|(p, _)| p == csv) {
-                    Some((_, v)) => v.clone(),
-                    None => {
-                        let v = Arc::new(
-                            crate::plots::read_spindle_series(csv, MAX_READ_ROWS, MAX_PLOT_POINTS)
-                                .map_err(|e| io_err(csv, e))?,
-                        );
-                        cache.push((csv.clone(), v.clone()));
-                        v
-                    }
-                };
-                runs.push((n.name(), series));
-            }
-            let refs: Vec<(&str, &crate::plots::SpindleSeries)> =
-                runs.iter().map(|(n, v)| (*n, &**v)).collect();
-            crate::plots::plot_spindle_series(&self.out, &refs).map_err(|e| io_err(&self.out, e))?
-        };
-        files.extend(spindle);
-        Ok(files)
     }
 }
