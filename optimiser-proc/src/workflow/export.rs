@@ -82,10 +82,16 @@ impl<T: Transport> Workflow<'_, T> {
         let traj = &sim.trajectory;
         let setpoints = self.out.join("corrected_setpoints.csv");
         let dt = self.job.dt();
-        // (The peers wait: the setpoints, the longest file, are written on a thread of their own.)
+        // (The peers wait: the setpoints, the longest file, are written on a thread of their own while this one
+        // writes the program and the report.)
         let (written, rest) = std::thread::scope(|sc| {
             let written = sc.spawn(|| write_setpoints(&setpoints, traj, dt));
-            let rest = self.export_program(stage, sim);
+            let rest = self.export_program(stage, sim).and_then(|()| {
+                tracing::debug!("corrected program written");
+                // (The report inlines the figures.)
+                self.finish_figures()?;
+                self.write_report(sim)
+            });
             let written = written
                 .join()
                 .unwrap_or_else(|e| std::panic::resume_unwind(e));
@@ -93,11 +99,8 @@ impl<T: Transport> Workflow<'_, T> {
         });
         written.map_err(|e| io_err(&setpoints, e))?;
         self.wrote(&[&setpoints]);
-        rest?;
-        tracing::debug!("corrected program and setpoints written");
-        // (The report inlines the figures.)
-        self.finish_figures()?;
-        self.write_report(sim)
+        tracing::debug!("corrected setpoints written");
+        rest
     }
 
     /// `corrected.nc` and `final_tcp.csv` of [`Self::export`].

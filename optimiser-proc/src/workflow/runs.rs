@@ -240,9 +240,10 @@ pub(super) const LAZY_MIN: usize = 100;
 /// The stop grid ([`StopScan`]): about this many grid steps per run, at least [`MIN_PIECE`] steps apart.
 const PIECES: usize = 100;
 const MIN_PIECE: usize = 500;
-/// Pieces of a run that may be stopped: about this many per run. Each boundary drains the robot's window of
-/// setpoints (≈ 10 ms on the 2-core machine); the stop test covers every grid step passed, so a stopped run
-/// ends at the first boundary after its stop step, at most a piece later.
+/// Fixed pieces of a run that may be stopped: about this many per run. Each boundary drains the robot's window
+/// of setpoints; the stop test covers every grid step passed, so a stopped run ends at the first boundary after
+/// its stop step. Between them the pieces end where the stop is expected ([`StopScan::predict`]: half way
+/// there, each time), so that boundary is near the stop.
 const STOP_PIECES: usize = 12;
 
 impl<T: Transport> Workflow<'_, T> {
