@@ -24,7 +24,7 @@ use super::{io_err, Simulated, StageError, MAX_READ_ROWS};
 
 /// Points of one curve of a figure at most (a long run's curve keeps the largest value of each run of k
 /// consecutive points): about 16 per pixel column of the figures, so the PNG is drawn as from every point.
-pub(super) const MAX_PLOT_POINTS: usize = 20_000;
+const MAX_PLOT_POINTS: usize = 20_000;
 
 /// The spindle series of the finished stages' runs, by run CSV: each read back once for all the figures
 /// drawn after the stages ([`crate::plots::read_spindle_series`]).
@@ -105,7 +105,7 @@ fn files(out: &Path) -> Vec<PathBuf> {
 
 /// `pts` thinned to at most `max` points: of each run of k = ⌈n / max⌉ consecutive points, the one of largest
 /// value (the peaks of an error curve stay visible).
-pub(super) fn thin_peaks(pts: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
+fn thin_peaks(pts: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
     let k = pts.len().div_ceil(max.max(1)).max(1);
     if k == 1 {
         return pts;
