@@ -8,6 +8,7 @@ use ipc_types::WaitConfig;
 use job::{Job, Stage};
 use optimiser_proc::compensation::CompensationMethod;
 use optimiser_proc::config::RunSettings;
+use optimiser_proc::line_search::LineSearch;
 use optimiser_proc::workflow::sets::Speculate;
 
 /// Optimiser process of the virtual-machining co-simulation: plans the commanded trajectory of a job, streams
@@ -82,6 +83,10 @@ pub struct RunArgs {
     /// model-based ILC (identified from the runs, with a line search) or the paper's mirroring.
     #[arg(long, value_enum)]
     pub compensation: Option<CompensationMethod>,
+    /// Step lengths of the ILC's line search after a rejected α = 1, overriding the job's
+    /// `compensation.line_search` (default halving): α = ½, ¼, or the secant of the rejected trial.
+    #[arg(long, value_enum)]
+    pub line_search: Option<LineSearch>,
     /// Run CSVs of long runs: keep every step where the tool cuts and every N-th step elsewhere (N ≥ 1).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub record_every: u64,
@@ -210,6 +215,9 @@ impl RunArgs {
         );
         if let Some(m) = self.compensation {
             settings.workflow.compensation.method = m;
+        }
+        if let Some(l) = self.line_search {
+            settings.workflow.compensation.line_search = l;
         }
         settings.workflow.record_every = usize::try_from(self.record_every).unwrap_or(usize::MAX);
         settings.workflow.checkpoints = !self.full_runs;

@@ -35,6 +35,9 @@ pub struct CompensationParams {
     /// ILC steps with this stage's identified model, or mirroring).
     /// Default ILC.
     pub method: CompensationMethod,
+    /// Step lengths of the ILC's line search after a rejected α = 1 ([`crate::line_search`]). Default
+    /// halving.
+    pub line_search: crate::line_search::LineSearch,
     /// Largest number of mirroring iterations (co-simulations after the reference run). Default 6.
     pub max_iterations: usize,
     /// Relaxation factor λ (–), 0 < λ ≤ 1.5. Default 1.
@@ -54,6 +57,7 @@ impl Default for CompensationParams {
     fn default() -> Self {
         Self {
             method: CompensationMethod::default(),
+            line_search: Default::default(),
             max_iterations: 6,
             relaxation: 1.0,
             min_improvement: 0.01,

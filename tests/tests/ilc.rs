@@ -7,8 +7,13 @@
 
 use cosim_tests::*;
 
-/// The paper's case with `method` written into its `[compensation]` section, the default iteration cap.
-fn paper_case_with(method: &str, tag: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+/// The paper's case with `method` (and `extra` lines) written into its `[compensation]` section, the default
+/// iteration cap.
+fn paper_case_with(
+    method: &str,
+    extra: &str,
+    tag: &str,
+) -> (std::path::PathBuf, std::path::PathBuf) {
     let out = scratch(tag);
     let text = std::fs::read_to_string(job("optimiser-proc/jobs/paper-case.toml")).unwrap();
     assert!(
@@ -18,14 +23,18 @@ fn paper_case_with(method: &str, tag: &str) -> (std::path::PathBuf, std::path::P
     let jp = out.join("paper-case.toml");
     std::fs::write(
         &jp,
-        format!("{text}\n[compensation]\nmethod = \"{method}\"\n"),
+        format!("{text}\n[compensation]\nmethod = \"{method}\"\n{extra}"),
     )
     .unwrap();
     (jp, out)
 }
 
 fn stage_errors(robot: &str, method: &str, tag: &str) -> (f64, f64, Vec<f64>) {
-    let (jp, out) = paper_case_with(method, tag);
+    stage_errors_with(robot, method, "", tag)
+}
+
+fn stage_errors_with(robot: &str, method: &str, extra: &str, tag: &str) -> (f64, f64, Vec<f64>) {
+    let (jp, out) = paper_case_with(method, extra, tag);
     let s = run_inproc_stages(&jp, &out, robot, "analytic", 6).unwrap();
     let initial = s.stages["initial"].accumulated_error_mm2;
     let comp = s.stages["compensated"].accumulated_error_mm2;
@@ -68,7 +77,7 @@ fn ilc_converges_on_a_softer_robot_where_mirroring_diverges() {
 #[test]
 fn ilc_is_at_least_as_good_as_mirroring_on_the_shipped_robot() {
     let (a0, mirror, _) = stage_errors("flexible", "mirror", "ilc-ship-mirror");
-    let (b0, ilc, _) = stage_errors("flexible", "ilc", "ilc-ship-ilc");
+    let (b0, ilc, halving) = stage_errors("flexible", "ilc", "ilc-ship-ilc");
     assert_eq!(a0, b0);
     assert!(
         mirror < 0.2 * a0,
@@ -77,5 +86,30 @@ fn ilc_is_at_least_as_good_as_mirroring_on_the_shipped_robot() {
     assert!(
         ilc <= mirror * (1.0 + 1e-9),
         "ILC {ilc} vs mirroring {mirror}"
+    );
+    // The secant line search (`compensation.line_search = "secant"`, `optimiser_proc::line_search`): where the
+    // halving search rejects α = 1, ½ and ¼ and ends the stage, the secant of the rejected α = 1 places a
+    // shorter step that is accepted (here with the analytic cutter; with the dexel cutter the ILC then goes
+    // on to a 13× lower error, BENCHMARKS.md).
+    let (c0, secant, runs) = stage_errors_with(
+        "flexible",
+        "ilc",
+        "line_search = \"secant\"\n",
+        "ilc-ship-secant",
+    );
+    assert_eq!(b0, c0);
+    let rejected = halving[2..].iter().filter(|a| **a >= halving[1]).count();
+    assert_eq!(
+        rejected, 3,
+        "halving: α = 1, ½, ¼ all rejected: {halving:?}"
+    );
+    assert_eq!(
+        halving[..3],
+        runs[..3],
+        "the same mirroring step and α = 1 trial"
+    );
+    assert!(
+        secant < ilc,
+        "the secant search goes further: {secant} vs {ilc} ({runs:?})"
     );
 }

@@ -174,6 +174,31 @@ pub enum CompensationMethod {
     Ilc,
 }
 
+/// The step lengths an ILC line search tries after its rejected α = 1 (`compensation.line_search`,
+/// `optimiser-proc run --line-search`).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, clap::ValueEnum, Default,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum LineSearch {
+    /// α = ½, then ¼, whatever the rejected trial showed (the default).
+    #[default]
+    Halving,
+    /// The secant of the rejected trial's response: the linear model's best α next, between ⅛ and ½ of the
+    /// rejected one.
+    Secant,
+}
+
+impl LineSearch {
+    /// Name used in the job file, on the command line and in the summary.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Halving => "halving",
+            Self::Secant => "secant",
+        }
+    }
+}
+
 impl CompensationMethod {
     /// Name used in the job file, on the command line and in the summary.
     pub fn name(self) -> &'static str {

@@ -31,7 +31,7 @@ use std::path::Path;
 
 pub use frames::{mm3, pose_from_wire, pose_to_wire, tool_orientation};
 pub use kinds::{
-    CompensationMethod, EdgeForceLength, Engine, GravityCompensation, RobotModel, Stage,
+    CompensationMethod, EdgeForceLength, Engine, GravityCompensation, LineSearch, RobotModel, Stage,
 };
 pub use path::{BYTES_PER_STEP, MAX_DURATION_S, MAX_STEPS};
 pub use schema::{

@@ -210,6 +210,10 @@ pub struct CompensationSection {
     /// twice as many co-simulations, line search included). Default 6.
     #[serde(default)]
     pub max_iterations: Option<usize>,
+    /// Step lengths of the ILC's line search after a rejected α = 1: "halving" (α = ½, ¼, the default) or
+    /// "secant" (the linear model of the rejected trial's response).
+    #[serde(default)]
+    pub line_search: Option<crate::LineSearch>,
     /// Relaxation factor λ of the node update δ ← δ + λ·e. Default 1.
     #[serde(default)]
     pub relaxation: Option<f64>,

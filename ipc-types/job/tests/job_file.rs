@@ -265,3 +265,21 @@ fn tiny_program_feed_names_the_f_word_line() {
     assert!(e.contains("p.nc:4:"), "{e}");
     assert!(!e.contains("dt"), "{e}");
 }
+
+#[test]
+fn the_line_search_is_read_and_a_bad_one_named_with_its_values() {
+    let good = format!("{SAMPLE}\n[compensation]\nline_search = \"secant\"\n");
+    let job = Job::parse(&src(&good)).expect("valid job");
+    assert_eq!(
+        job.compensation.as_ref().and_then(|c| c.line_search),
+        Some(job::LineSearch::Secant)
+    );
+    let bad = format!("{SAMPLE}\n[compensation]\nline_search = \"golden\"\n");
+    let e = Job::parse(&src(&bad)).unwrap_err().to_string();
+    let line = line(&bad, "line_search");
+    assert!(e.contains(&format!("job.toml:{line}:")), "{e}");
+    assert!(
+        e.contains("golden") && e.contains("halving") && e.contains("secant"),
+        "{e}"
+    );
+}

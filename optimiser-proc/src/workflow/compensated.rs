@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 
 use crate::compensation::{cut_range, mirror, mirror_in, CompensationMethod};
 use crate::ilc::{self, Signals};
+use crate::line_search::{self, LineSearch};
 
 use crate::metrics::ErrorSample;
 
@@ -34,6 +35,12 @@ enum Shortcut {
     /// helper sets.
     All,
 }
+
+/// The shortest next step of the secant line search, as a fraction of the rejected one.
+const SECANT_MIN: f64 = 0.125;
+
+/// Most trials of one line search (α = 1 and two shorter steps, whichever rule).
+const MAX_TRIALS: usize = 3;
 
 /// The checkpoint ids of the stopped trials of one line search: this one less the trial's place in it.
 const SUSPEND_ID: u64 = super::resim::LAZY_ID - 1;
@@ -247,12 +254,20 @@ impl<T: Transport> Workflow<'_, T> {
         mut tried: impl FnMut(Tried<'_>),
     ) -> Result<Option<Simulated>, StageError> {
         let before = best.metrics.accumulated_error_mm2;
-        let alphas: &[f64] = if once { &[1.0] } else { &[1.0, 0.5, 0.25] };
+        let secant = !once && self.params.compensation.line_search == LineSearch::Secant;
+        // Secant: each next α comes from the rejected trial before it ([`crate::line_search`]).
+        let mut alphas: Vec<f64> = match (once, secant) {
+            (true, _) | (false, true) => vec![1.0],
+            (false, false) => vec![1.0, 0.5, 0.25],
+        };
+        let stride = ilc::stride(self.job.dt());
+        let mut best_signals: Option<Signals> = None;
         let all = shortcut == Shortcut::All;
-        // With helper sets, the trials of a line search that runs them whole go several at a time
-        // ([`super::sets`]); their results are taken in the order below, the ones never reached dropped.
+        // With helper sets, the trials of a halving line search that runs them whole go several at a time
+        // ([`super::sets`]); their results are taken in the order below, the ones never reached dropped. (A
+        // secant step waits for the trial before it.)
         let helpers = match &self.helpers {
-            Some(h) if !all => h.speculate(),
+            Some(h) if !all && !secant => h.speculate(),
             _ => 0,
         };
         let mut next = 0;
@@ -301,6 +316,36 @@ impl<T: Transport> Workflow<'_, T> {
                         Trial::Done(sim) => sim.metrics.accumulated_error_mm2 >= before,
                         _ => true,
                     };
+                }
+                let rejected = match &trial {
+                    Trial::Done(sim) => sim.metrics.accumulated_error_mm2 >= before,
+                    _ => true,
+                };
+                if secant && rejected && alphas.len() < MAX_TRIALS {
+                    let alpha = alphas[next - k + j];
+                    let y0 = best_signals.get_or_insert_with(|| {
+                        Signals::from_samples(&best.trajectory, &best.samples, stride)
+                    });
+                    let yt = match &trial {
+                        Trial::Done(sim) => Signals::from_samples(traj, &sim.samples, stride),
+                        Trial::Stopped { samples, .. } | Trial::Rejected { samples, .. } => {
+                            Signals::from_samples(traj, samples, stride)
+                        }
+                        Trial::Suspended(p) => p.signals().clone(),
+                    };
+                    let p = line_search::predict(y0, &yt, self.station_range);
+                    tracing::debug!(
+                        "line search: α = {alpha} rejected; the secant predicts {}",
+                        p.map_or("nothing".into(), |p| format!(
+                            "α = {:.4} ({:.2} % lower)",
+                            alpha * p.fraction,
+                            100.0 * p.gain
+                        ))
+                    );
+                    // (The prediction only places the next trial: where it is poor, e.g. a trial that went
+                    // far from linear, the search goes on as halving does.)
+                    let fraction = p.map_or(0.5, |p| p.fraction.clamp(SECANT_MIN, 0.5));
+                    alphas.push(alpha * fraction);
                 }
                 match trial {
                     Trial::Done(sim) => {
@@ -452,8 +497,12 @@ impl<T: Transport> Workflow<'_, T> {
                 Stage::Compensated,
                 "improved",
                 format!(
-                    "{}: best iterate #{k}: accumulated error {a0:.5} → {:.5} mm², cord {c0:.1} → {:.1} µm (iterations: {list})",
+                    "{}{}: best iterate #{k}: accumulated error {a0:.5} → {:.5} mm², cord {c0:.1} → {:.1} µm (iterations: {list})",
                     self.params.compensation.method.name(),
+                    match (self.params.compensation.method, self.params.compensation.line_search) {
+                        (CompensationMethod::Ilc, LineSearch::Secant) => " (secant line search)",
+                        _ => "",
+                    },
                     best.metrics.accumulated_error_mm2,
                     best.metrics.cord_error_um
                 ),

@@ -129,6 +129,9 @@ impl WorkflowParams {
             if let Some(m) = c.method {
                 compensation.method = m;
             }
+            if let Some(v) = c.line_search {
+                compensation.line_search = v;
+            }
             if let Some(v) = c.max_iterations {
                 compensation.max_iterations = v;
             }

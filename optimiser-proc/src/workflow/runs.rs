@@ -196,6 +196,11 @@ impl Pending {
     pub fn steps_run(&self) -> usize {
         self.at
     }
+
+    /// Its ILC signals up to the stop.
+    pub fn signals(&self) -> &crate::ilc::Signals {
+        &self.signals
+    }
 }
 
 /// Setpoints with their nominal positions, from when each is sent until its step completes (the window ahead
