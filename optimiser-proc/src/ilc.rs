@@ -57,6 +57,15 @@ pub struct Signals {
 }
 
 impl Signals {
+    /// Keep the first `n` samples.
+    pub fn truncate(&mut self, n: usize) {
+        self.s.truncate(n);
+        for a in 0..3 {
+            self.u[a].truncate(n);
+            self.y[a].truncate(n);
+        }
+    }
+
     /// Append the signals of the run's next steps.
     pub fn append(&mut self, next: Signals) {
         self.s.extend(next.s);

@@ -361,9 +361,24 @@ pub fn run_inproc_all(
     max_iterations: usize,
     feedrate: Option<optimiser_proc::workflow::optimised::FeedrateParams>,
 ) -> Result<optimiser_proc::workflow::summary::Summary> {
+    run_inproc_with(job_path, out, robot_model, cutter_engine, feedrate, |p| {
+        p.compensation.max_iterations = max_iterations;
+    })
+}
+
+/// [`run_inproc_all`] with the job's workflow settings changed by `tune` (the iteration cap stays the
+/// job's unless `tune` sets it).
+pub fn run_inproc_with(
+    job_path: &Path,
+    out: &Path,
+    robot_model: &str,
+    cutter_engine: &str,
+    feedrate: Option<optimiser_proc::workflow::optimised::FeedrateParams>,
+    tune: impl FnOnce(&mut optimiser_proc::workflow::WorkflowParams),
+) -> Result<optimiser_proc::workflow::summary::Summary> {
     let mut set = InprocSet::start(job_path, robot_model, cutter_engine)?;
     let mut params = optimiser_proc::workflow::WorkflowParams::from_job(&set.job);
-    params.compensation.max_iterations = max_iterations;
+    tune(&mut params);
     let summary = {
         let traj = set.trajectory.clone();
         let mut wf = set.workflow(out, params);

@@ -112,4 +112,12 @@ fn ilc_is_at_least_as_good_as_mirroring_on_the_shipped_robot() {
         secant < ilc,
         "the secant search goes further: {secant} vs {ilc} ({runs:?})"
     );
+    // Its steps come from the trials up to their stops: the same with every run whole (`--full-runs`).
+    let (jp, out) = paper_case_with("ilc", "line_search = \"secant\"\n", "ilc-ship-secant-full");
+    let full = run_inproc_with(&jp, &out, "flexible", "analytic", None, |p| {
+        p.checkpoints = false;
+    })
+    .unwrap();
+    let full: Vec<f64> = full.runs.iter().map(|r| r.accumulated_error_mm2).collect();
+    assert_eq!(full, runs, "--full-runs gives the same trials");
 }

@@ -326,12 +326,21 @@ impl<T: Transport> Workflow<'_, T> {
                     let y0 = best_signals.get_or_insert_with(|| {
                         Signals::from_samples(&best.trajectory, &best.samples, stride)
                     });
+                    // (Up to where the trial stops: the same samples whether it ran in pieces, whole with
+                    // `--full-runs` or on a helper set.)
                     let yt = match &trial {
                         Trial::Done(sim) => Signals::from_samples(traj, &sim.samples, stride),
-                        Trial::Stopped { samples, .. } | Trial::Rejected { samples, .. } => {
+                        Trial::Stopped { samples, .. } => {
                             Signals::from_samples(traj, samples, stride)
                         }
-                        Trial::Suspended(p) => p.signals().clone(),
+                        Trial::Rejected { samples, stop, .. } => {
+                            Signals::from_samples(traj, &samples[..*stop], stride)
+                        }
+                        Trial::Suspended(p) => {
+                            let mut y = p.signals().clone();
+                            y.truncate(p.stop_step().div_ceil(stride));
+                            y
+                        }
                     };
                     let p = line_search::predict(y0, &yt, self.station_range);
                     tracing::debug!(

@@ -175,6 +175,8 @@ pub enum Trial {
     Rejected {
         samples: Vec<ErrorSample>,
         files: RunFiles,
+        /// The step where it would have stopped.
+        stop: usize,
     },
 }
 
@@ -189,6 +191,8 @@ pub struct Pending {
     files: RunFiles,
     id: u64,
     steps: usize,
+    /// Its stop step (`at` may be past it: the end of the piece the stop was found in).
+    stop: usize,
 }
 
 impl Pending {
@@ -197,9 +201,14 @@ impl Pending {
         self.at
     }
 
-    /// Its ILC signals up to the stop.
+    /// Its ILC signals, up to the end of the piece it stopped in.
     pub fn signals(&self) -> &crate::ilc::Signals {
         &self.signals
+    }
+
+    /// The step it stopped at: the same whichever pieces, checkpoint or `--full-runs` ran it.
+    pub fn stop_step(&self) -> usize {
+        self.stop
     }
 }
 
@@ -555,6 +564,7 @@ impl<T: Transport> Workflow<'_, T> {
             files: run.files,
             id,
             steps: run.steps,
+            stop: stop.step,
         })))
     }
 
@@ -578,6 +588,7 @@ impl<T: Transport> Workflow<'_, T> {
                 Ok(Trial::Rejected {
                     samples: run.samples,
                     files: run.files,
+                    stop: st.step,
                 })
             }
             None => Ok(Trial::Done(Box::new(
