@@ -22,8 +22,10 @@
 //! runs on the same speed profile gives Δy = G Δu (exactly the robot process's linearised response, the cutting
 //! feedback included, whatever robot process is plugged in). The FIR taps solve the least-squares (Wiener)
 //! normal equations built from the auto- and cross-correlations of Δu and Δy (Ljung, *System Identification*,
-//! 2nd ed., §7.3), with a small ridge. The minimisation is solved by conjugate gradients on its normal
-//! equations (Ĝ Φ is applied as a sparse map and a convolution, never formed). For the model the update is a
+//! 2nd ed., §7.3), with a small ridge. The minimisation is solved by its normal
+//! equations, banded (a node's offset reaches the TCP over the model's length only) and factorised directly
+//! ([`crate::ilc_band`]; conjugate gradients before, a minute per update on a 10-minute program). For the
+//! model the update is a
 //! contraction for any ρ > 0: ‖y_{k+1}‖ ≤ ‖y_k‖ (the convergence condition |1 − L G| < 1 with
 //! L = (ΦᵀĜᵀĜΦ + ρI)⁻¹ΦᵀĜᵀ holds wherever Ĝ = G; ρ is the robustness filter Q, it damps the directions the
 //! data did not excite). For the true system it is checked: α = 1, ½, ¼ (line search) until the accumulated
@@ -142,7 +144,7 @@ impl Fir {
     }
 }
 
-/// Outputs of [`convolve`] and [`correlate`] summed at once (independent sums, one per output).
+/// Outputs of [`convolve`] summed at once (independent sums, one per output).
 const BLOCK: usize = 8;
 
 /// Causal convolution (h ∗ x)(n) = Σ_i h_i x(n − i), same length as x.
@@ -180,35 +182,6 @@ pub fn convolve(h: &[f64], x: &[f64]) -> Vec<f64> {
         *yk = acc;
     }
     y
-}
-
-/// Adjoint of [`convolve`]: (hᵀ w)(n) = Σ_i h_i w(n + i).
-fn correlate(h: &[f64], w: &[f64]) -> Vec<f64> {
-    let len = w.len();
-    let mut x = vec![0.0; len];
-    // The outputs whose sum has every tap (n + taps ≤ len) [`BLOCK`] at a time, as in [`convolve`].
-    let full = (len + 1).saturating_sub(h.len());
-    let mut n = 0;
-    while n + BLOCK <= full {
-        let mut acc = [0.0; BLOCK];
-        for (i, hi) in h.iter().enumerate() {
-            let ws = &w[n + i..n + i + BLOCK];
-            for (a, wv) in acc.iter_mut().zip(ws) {
-                *a += hi * wv;
-            }
-        }
-        x[n..n + BLOCK].copy_from_slice(&acc);
-        n += BLOCK;
-    }
-    for (k, xk) in x.iter_mut().enumerate().skip(n) {
-        let m = h.len().min(len - k);
-        let mut acc = 0.0;
-        for i in 0..m {
-            acc += h[i] * w[k + i];
-        }
-        *xk = acc;
-    }
-    x
 }
 
 /// Identifies the FIR model from pairs of runs on the same time base (Δu = u_b − u_a, Δy = y_b − y_a): per axis
@@ -331,57 +304,23 @@ fn basis(traj: &Trajectory, nodes: &[usize], samples_s: &[f64]) -> Vec<(usize, V
         .collect()
 }
 
-fn apply_basis(phi: &[(usize, Vec<f64>)], x: &[f64], len: usize) -> Vec<f64> {
-    let mut u = vec![0.0; len];
-    for ((k0, w), xi) in phi.iter().zip(x) {
-        for (j, wj) in w.iter().enumerate() {
-            u[k0 + j] += wj * xi;
-        }
-    }
-    u
-}
-
-fn apply_basis_t(phi: &[(usize, Vec<f64>)], u: &[f64]) -> Vec<f64> {
-    phi.iter()
-        .map(|(k0, w)| w.iter().enumerate().map(|(j, wj)| wj * u[k0 + j]).sum())
-        .collect()
-}
-
 /// Σ_i ‖W (h ∗ φ_i)‖², the squared column norms of the operator x ↦ W (h ∗ Φx) summed, each column computed
 /// over its own support only — node i's basis function φ_i spans a few nodes, its response the FIR's length
 /// more — rather than as a whole-run convolution per node (a 10-minute program has ~22 000 nodes and ~500 000
 /// samples). The nonzero terms are summed in the order the whole-run convolution sums them, and its other terms
 /// are exact zeros, so the value is the same to the last bit (`tests::column_norms_are_the_whole_run_ones`).
 fn column_norms2(h: &[f64], phi: &[(usize, Vec<f64>)], weight: &[f64]) -> f64 {
-    let len = weight.len();
-    let mut col = 0.0;
-    for (k0, w) in phi {
-        if w.is_empty() || h.is_empty() {
-            continue;
-        }
-        let (k0, last) = (*k0, k0 + w.len() - 1);
-        let end = (last + h.len()).min(len);
-        let mut sum = 0.0;
-        for (n, wn) in weight.iter().enumerate().take(end).skip(k0) {
-            let mut acc = 0.0;
-            for (i, hi) in h
-                .iter()
-                .enumerate()
-                .take((n - k0).min(h.len() - 1) + 1)
-                .skip(n.saturating_sub(last))
-            {
-                acc += hi * w[n - i - k0];
-            }
-            let v = acc * wn;
-            sum += v * v;
-        }
-        col += sum;
-    }
-    col
+    phi.iter()
+        .map(|(k0, w)| {
+            let (_, c) = crate::ilc_band::column(h, *k0, w, weight);
+            c.iter().fold(0.0, |sum, v| sum + v * v)
+        })
+        .sum()
 }
 
-/// Norm-optimal update Δδ of the nodes of one axis: minimises ‖y + h∗(ΦΔδ)‖²_W + ρ‖Δδ‖² by conjugate gradients
-/// on the normal equations, the residual weighted by `weight` (1 on the samples to correct, 0 elsewhere).
+/// Norm-optimal update Δδ of the nodes of one axis: minimises ‖y + h∗(ΦΔδ)‖²_W + ρ‖Δδ‖², the residual
+/// weighted by `weight` (1 on the samples to correct, 0 elsewhere), by its banded normal equations
+/// ([`crate::ilc_band`]).
 fn solve_axis(
     h: &[f64],
     phi: &[(usize, Vec<f64>)],
@@ -389,18 +328,6 @@ fn solve_axis(
     weight: &[f64],
     rho_rel: f64,
 ) -> Vec<f64> {
-    let len = y.len();
-    let a = |x: &[f64]| -> Vec<f64> {
-        let mut v = convolve(h, &apply_basis(phi, x, len));
-        for (vi, w) in v.iter_mut().zip(weight) {
-            *vi *= w;
-        }
-        v
-    };
-    let at = |v: &[f64]| -> Vec<f64> {
-        let wv: Vec<f64> = v.iter().zip(weight).map(|(a, b)| a * b).collect();
-        apply_basis_t(phi, &correlate(h, &wv))
-    };
     let m = phi.len();
     // ρ relative to the mean squared column norm of the operator.
     let col = column_norms2(h, phi, weight);
@@ -408,42 +335,7 @@ fn solve_axis(
     if rho.is_nan() || rho <= 0.0 {
         return vec![0.0; m];
     }
-    let wy: Vec<f64> = y.iter().zip(weight).map(|(a, b)| -a * b).collect();
-    let b = at(&wy);
-    let op = |x: &[f64]| -> Vec<f64> {
-        let mut v = at(&a(x));
-        for (vi, xi) in v.iter_mut().zip(x) {
-            *vi += rho * xi;
-        }
-        v
-    };
-    let mut x = vec![0.0; m];
-    let mut r = b.clone();
-    let mut p = r.clone();
-    let mut rr: f64 = r.iter().map(|v| v * v).sum();
-    let b2 = rr;
-    for _ in 0..500 {
-        if rr <= 1e-20 * b2 || rr == 0.0 {
-            break;
-        }
-        let ap = op(&p);
-        let pap: f64 = p.iter().zip(&ap).map(|(a, b)| a * b).sum();
-        if pap <= 0.0 {
-            break;
-        }
-        let alpha = rr / pap;
-        for i in 0..m {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * ap[i];
-        }
-        let rr_new: f64 = r.iter().map(|v| v * v).sum();
-        let beta = rr_new / rr;
-        for i in 0..m {
-            p[i] = r[i] + beta * p[i];
-        }
-        rr = rr_new;
-    }
-    x
+    crate::ilc_band::solve(h, phi, y, weight, rho).unwrap_or_else(|| vec![0.0; m])
 }
 
 /// The ILC update of the node displacements from the last run (`recs`, same time base as the model's data):
@@ -510,6 +402,17 @@ pub fn apply(
 
 #[cfg(test)]
 mod tests {
+    /// Φx: the command offset at the samples of the node displacements `x`.
+    fn apply_basis(phi: &[(usize, Vec<f64>)], x: &[f64], len: usize) -> Vec<f64> {
+        let mut u = vec![0.0; len];
+        for ((k0, w), xi) in phi.iter().zip(x) {
+            for (j, wj) in w.iter().enumerate() {
+                u[k0 + j] += wj * xi;
+            }
+        }
+        u
+    }
+
     fn convolve_plain(h: &[f64], x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; x.len()];
         for (n, yn) in y.iter_mut().enumerate() {
@@ -521,20 +424,6 @@ mod tests {
             *yn = acc;
         }
         y
-    }
-
-    fn correlate_plain(h: &[f64], w: &[f64]) -> Vec<f64> {
-        let len = w.len();
-        let mut x = vec![0.0; len];
-        for (n, xn) in x.iter_mut().enumerate() {
-            let m = h.len().min(len - n);
-            let mut acc = 0.0;
-            for i in 0..m {
-                acc += h[i] * w[n + i];
-            }
-            *xn = acc;
-        }
-        x
     }
 
     #[test]
@@ -561,11 +450,6 @@ mod tests {
                 bits(convolve(&h, &x)),
                 bits(convolve_plain(&h, &x)),
                 "convolve {taps}/{len}"
-            );
-            assert_eq!(
-                bits(correlate(&h, &x)),
-                bits(correlate_plain(&h, &x)),
-                "correlate {taps}/{len}"
             );
         }
     }

@@ -10,6 +10,7 @@ pub mod config;
 pub mod cosim;
 pub mod feedrate;
 pub mod ilc;
+pub mod ilc_band;
 pub mod line_search;
 pub mod metrics;
 pub mod outputs;
