@@ -326,35 +326,7 @@ impl<T: Transport> Workflow<'_, T> {
                     let y0 = best_signals.get_or_insert_with(|| {
                         Signals::from_samples(&best.trajectory, &best.samples, stride)
                     });
-                    // (Up to where the trial stops: the same samples whether it ran in pieces, whole with
-                    // `--full-runs` or on a helper set.)
-                    let yt = match &trial {
-                        Trial::Done(sim) => Signals::from_samples(traj, &sim.samples, stride),
-                        Trial::Stopped { samples, .. } => {
-                            Signals::from_samples(traj, samples, stride)
-                        }
-                        Trial::Rejected { samples, stop, .. } => {
-                            Signals::from_samples(traj, &samples[..*stop], stride)
-                        }
-                        Trial::Suspended(p) => {
-                            let mut y = p.signals().clone();
-                            y.truncate(p.stop_step().div_ceil(stride));
-                            y
-                        }
-                    };
-                    let p = line_search::predict(y0, &yt, self.station_range);
-                    tracing::debug!(
-                        "line search: α = {alpha} rejected; the secant predicts {}",
-                        p.map_or("nothing".into(), |p| format!(
-                            "α = {:.4} ({:.2} % lower)",
-                            alpha * p.fraction,
-                            100.0 * p.gain
-                        ))
-                    );
-                    // (The prediction only places the next trial: where it is poor, e.g. a trial that went
-                    // far from linear, the search goes on as halving does.)
-                    let fraction = p.map_or(0.5, |p| p.fraction.clamp(SECANT_MIN, 0.5));
-                    alphas.push(alpha * fraction);
+                    alphas.push(alpha * self.secant_fraction(y0, traj, &trial, alpha));
                 }
                 match trial {
                     Trial::Done(sim) => {
@@ -379,6 +351,43 @@ impl<T: Transport> Workflow<'_, T> {
             }
         }
         Ok(None)
+    }
+
+    /// The secant line search's next step after the rejected `trial` of α = `alpha` from `best` (signals `y0`),
+    /// as a fraction of `alpha` ([`crate::line_search`]): the linear model's minimum, between ⅛ and ½; ½ where
+    /// there is none (a trial that went far from linear: the search goes on as halving does).
+    fn secant_fraction(
+        &self,
+        y0: &Signals,
+        traj: &trajectory::Trajectory,
+        trial: &Trial,
+        alpha: f64,
+    ) -> f64 {
+        let stride = ilc::stride(self.job.dt());
+        // (Up to where the trial stops: the same samples whether it ran in pieces, whole with `--full-runs` or
+        // on a helper set.)
+        let yt = match trial {
+            Trial::Done(sim) => Signals::from_samples(traj, &sim.samples, stride),
+            Trial::Stopped { samples, .. } => Signals::from_samples(traj, samples, stride),
+            Trial::Rejected { samples, stop, .. } => {
+                Signals::from_samples(traj, &samples[..*stop], stride)
+            }
+            Trial::Suspended(p) => {
+                let mut y = p.signals().clone();
+                y.truncate(p.stop_step().div_ceil(stride));
+                y
+            }
+        };
+        let p = line_search::predict(y0, &yt, self.station_range);
+        tracing::debug!(
+            "line search: α = {alpha} rejected; the secant predicts {}",
+            p.map_or("nothing".into(), |p| format!(
+                "α = {:.4} ({:.2} % lower)",
+                alpha * p.fraction,
+                100.0 * p.gain
+            ))
+        );
+        p.map_or(0.5, |p| p.fraction.clamp(SECANT_MIN, 0.5))
     }
 
     /// Re-compensation inside one objective evaluation of the feedrate stage (paper §2.2, Fig. 2) with the ILC
