@@ -11,8 +11,9 @@
 //! envelope of the matrix (George & Liu, *Computer Solution of Large Sparse Positive Definite Systems*,
 //! Prentice-Hall 1981, ch. 4; Golub & Van Loan, *Matrix Computations*, 4th ed., §4.3 band Cholesky).
 //! Cost: columns × band × support to assemble and columns × band² to factorise, against conjugate gradients'
-//! iterations × samples × taps (with ~100 iterations and 500 000 samples × 400 taps for a 10-minute program:
-//! a minute per update, where this takes a fraction of a second).
+//! iterations × samples × taps (`benches/ilc_update.rs`, at a 10-minute program's size: 0.9 s an axis, where
+//! the conjugate gradients took 34 s and stopped at their 500-iteration cap).
+//!
 
 /// One column of W(h ∗ Φ): the first sample of its support and its values there ((h ∗ φ)(n)·w(n) for n in
 /// [k0, k0 + |φ| − 1 + |h|), cut at the run's end). Each value sums h_i φ(n − i − k0) over i ascending, the
