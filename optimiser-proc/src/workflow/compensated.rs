@@ -256,9 +256,10 @@ impl<T: Transport> Workflow<'_, T> {
         let before = best.metrics.accumulated_error_mm2;
         let secant = !once && self.params.compensation.line_search == LineSearch::Secant;
         // Secant: each next α comes from the rejected trial before it ([`crate::line_search`]).
-        let mut alphas: Vec<f64> = match (once, secant) {
-            (true, _) | (false, true) => vec![1.0],
-            (false, false) => vec![1.0, 0.5, 0.25],
+        let mut alphas: Vec<f64> = if once || secant {
+            vec![1.0]
+        } else {
+            vec![1.0, 0.5, 0.25]
         };
         let stride = ilc::stride(self.job.dt());
         let mut best_signals: Option<Signals> = None;
@@ -287,7 +288,6 @@ impl<T: Transport> Workflow<'_, T> {
             let first = match shortcut {
                 Shortcut::Suspend => {
                     let id = SUSPEND_ID - (next - k) as u64;
-                    let stride = ilc::stride(self.job.dt());
                     self.trial_resumable(&trajs[0], stage, *sims + 1, before, id, stride)
                 }
                 _ => self.trial(&trajs[0], stage, *sims + 1, all.then_some(before), all),
@@ -310,23 +310,20 @@ impl<T: Transport> Workflow<'_, T> {
                     }
                 };
                 // (What the α = 1 step of a search of several steps gave decides the next search's helpers.)
-                let alpha1 = j == 0 && next == k && !once && !all;
-                if let (Some(h), true) = (&mut self.helpers, alpha1) {
-                    h.last_rejected_first = match &trial {
-                        Trial::Done(sim) => sim.metrics.accumulated_error_mm2 >= before,
-                        _ => true,
-                    };
-                }
                 let rejected = match &trial {
                     Trial::Done(sim) => sim.metrics.accumulated_error_mm2 >= before,
                     _ => true,
                 };
+                let alpha1 = j == 0 && next == k && !once && !all;
+                if let (Some(h), true) = (&mut self.helpers, alpha1) {
+                    h.last_rejected_first = rejected;
+                }
                 if secant && rejected && alphas.len() < MAX_TRIALS {
                     let alpha = alphas[next - k + j];
                     let y0 = best_signals.get_or_insert_with(|| {
                         Signals::from_samples(&best.trajectory, &best.samples, stride)
                     });
-                    alphas.push(alpha * self.secant_fraction(y0, traj, &trial, alpha));
+                    alphas.push(alpha * self.secant_fraction(y0, traj, &trial, alpha, stride));
                 }
                 match trial {
                     Trial::Done(sim) => {
@@ -353,17 +350,18 @@ impl<T: Transport> Workflow<'_, T> {
         Ok(None)
     }
 
-    /// The secant line search's next step after the rejected `trial` of α = `alpha` from `best` (signals `y0`),
-    /// as a fraction of `alpha` ([`crate::line_search`]): the linear model's minimum, between ⅛ and ½; ½ where
-    /// there is none (a trial that went far from linear: the search goes on as halving does).
+    /// The secant line search's next step after the rejected `trial` of α = `alpha` from the best run (its
+    /// signals `y0`, every `stride`-th step), as a fraction of `alpha` ([`crate::line_search`]): the linear
+    /// model's minimum, between ⅛ and ½; ½ where there is none (a trial that went far from linear: the search
+    /// goes on as halving does).
     fn secant_fraction(
         &self,
         y0: &Signals,
         traj: &trajectory::Trajectory,
         trial: &Trial,
         alpha: f64,
+        stride: usize,
     ) -> f64 {
-        let stride = ilc::stride(self.job.dt());
         // (Up to where the trial stops: the same samples whether it ran in pieces, whole with `--full-runs` or
         // on a helper set.)
         let yt = match trial {
