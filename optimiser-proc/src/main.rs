@@ -310,25 +310,27 @@ fn run_stages<T: ipc_types::Transport>(
     });
     bar.set_message("initial run");
     tracing::debug!("workflow started");
+    // (Each stage's run is handed on, not kept: a long program holds the runs a stage still needs only.)
     let initial = wf.initial(traj)?;
-    let mut shown = vec![(Stage::Initial, initial.clone())];
+    let mut last = None;
     if params.compensate {
         bar.set_message("path compensation");
-        let comp = wf.compensated(&initial)?;
-        shown.push((Stage::Compensated, comp.clone()));
-        if params.optimise {
+        let comp = wf.compensated(initial)?;
+        last = Some(if params.optimise {
             bar.set_message("feedrate optimisation in troubled areas");
             let opt = if windows.len() > 1 {
                 wf.window_study(&comp, &fp, windows)?.0
             } else {
                 wf.optimised(&comp, &fp)?
             };
-            shown.push((Stage::Optimised, opt));
-        }
+            (Stage::Optimised, opt)
+        } else {
+            (Stage::Compensated, comp)
+        });
     }
     bar.finish_and_clear();
     // The corrected program, once a correction stage ran.
-    if let [_, .., (stage, last)] = shown.as_slice() {
+    if let Some((stage, last)) = &last {
         wf.export(*stage, last)?;
         tracing::debug!("export done");
     }

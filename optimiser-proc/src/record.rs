@@ -4,7 +4,7 @@
 //!
 //! A run's records are streamed to disk as the steps arrive ([`RunSink`]: its run CSV and its TCP-state CSV, in
 //! the results folder's scratch area [`RunFiles`]); the optimiser keeps in memory only the error samples the
-//! metrics, the compensation and the feedrate stage need ([`ErrorSample`], 56 B per step) — so a long program's
+//! metrics, the compensation and the feedrate stage need ([`ErrorSample`], 48 B per step) — so a long program's
 //! runs cost disk, not RAM. Files are read back where the whole record is needed ([`read_run_csv`]: the report).
 
 use std::fmt::Write as _;

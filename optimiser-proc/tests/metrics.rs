@@ -472,3 +472,12 @@ fn common_station_range_compares_runs_with_different_cutting_intervals() {
     assert_eq!(st.len(), 10, "17.0 ..= 17.9 mm");
     assert!(station_errors_in(&a, 0.1 * MM, Some((5.0 * MM, 4.0 * MM))).is_err());
 }
+
+/// What a run keeps in memory per step (README "Long programs", the per-step bound): one error sample.
+#[test]
+fn an_error_sample_takes_48_bytes() {
+    assert_eq!(
+        std::mem::size_of::<optimiser_proc::metrics::ErrorSample>(),
+        48
+    );
+}

@@ -383,7 +383,7 @@ pub fn run_inproc_with(
         let traj = set.trajectory.clone();
         let mut wf = set.workflow(out, params);
         let initial = wf.initial(&traj)?;
-        let comp = wf.compensated(&initial)?;
+        let comp = wf.compensated(initial)?;
         match feedrate {
             Some(fp) => {
                 let opt = wf.optimised(&comp, &fp)?;

@@ -167,7 +167,7 @@ fn outputs_of_earlier_stages_survive_a_later_failure() {
             WorkflowParams::from_job(&j),
         );
         let initial = wf.initial(&traj).unwrap();
-        wf.compensated(&initial).unwrap_err()
+        wf.compensated(initial).unwrap_err()
     };
     // The cutter thread failed; tell the robot thread to stop (as the binaries do through Abort).
     let cutter_err = ct.join().unwrap().unwrap_err();

@@ -165,7 +165,7 @@ fn inproc_stages(helpers: usize, out: &Path) -> serde_json::Value {
             wf.helpers = Some(HelperSets::spawn(sets, Speculate::Always).unwrap());
         }
         let initial = wf.initial(&traj).unwrap();
-        wf.compensated(&initial).unwrap();
+        wf.compensated(initial).unwrap();
         wf.helpers = None;
         serde_json::to_value(&wf.summary).unwrap()
     };

@@ -462,17 +462,26 @@ impl<T: Transport> Workflow<'_, T> {
         )
     }
 
-    /// Stage 2: path compensation by mirroring, from the initial run.
-    pub fn compensated(&mut self, initial: &Simulated) -> Result<Simulated, StageError> {
+    /// Stage 2: path compensation by mirroring, from the initial run. (Taken by value: its samples are freed
+    /// once a better iterate replaces it, unless a splice may still need them, [`super::resim::Reference`].)
+    pub fn compensated(&mut self, initial: Simulated) -> Result<Simulated, StageError> {
         let n = self.params.compensation.max_iterations;
         let ranges = self.compensation_ranges(&initial.trajectory);
         let first_run = self.summary.runs.len();
+        let (a0, c0) = (
+            initial.metrics.accumulated_error_mm2,
+            initial.metrics.cord_error_um,
+        );
         let best = match self.params.compensation.method {
             CompensationMethod::Mirror => {
-                self.compensate_from(initial.clone(), Stage::Compensated, n, ranges.as_deref())?
+                self.compensate_from(initial, Stage::Compensated, n, ranges.as_deref())?
             }
             CompensationMethod::Ilc => {
-                self.compensate_ilc(initial.clone(), Stage::Compensated, n, ranges.as_deref())?
+                // Its runs never splice: the reference keeps only what a restart copies.
+                if let Some(r) = &mut self.reference {
+                    r.trim();
+                }
+                self.compensate_ilc(initial, Stage::Compensated, n, ranges.as_deref())?
             }
         };
         let tried: Vec<(usize, f64, f64, Option<f64>)> = self.summary.runs[first_run..]
@@ -486,10 +495,6 @@ impl<T: Transport> Workflow<'_, T> {
                 )
             })
             .collect();
-        let (a0, c0) = (
-            initial.metrics.accumulated_error_mm2,
-            initial.metrics.cord_error_um,
-        );
         let list = tried
             .iter()
             .map(|(k, a, c, stop)| match stop {

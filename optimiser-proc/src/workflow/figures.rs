@@ -1,7 +1,9 @@
 //! The figures of the stages finished so far (error along s, error distribution, speed profile, spindle torque
 //! and power: [`crate::plots`]), drawn after every stage on a thread of their own while the workflow goes on
-//! ([`Figures`]): the next co-simulation does not wait for them. The stages' samples and run files are shared
-//! with the thread ([`Simulated`] holds them in `Arc`s), so nothing of a run is copied.
+//! ([`Figures`]): the next co-simulation does not wait for them. A finished stage is kept for its figures as
+//! what they draw ([`StageFigure`]: its error curve thinned to at most [`MAX_PLOT_POINTS`], its histogram, its
+//! speed profile and run files), not as its samples: a long program's earlier stages hold a few hundred kB
+//! each, not 48 B a step.
 //!
 //! Each stage's figures hold every stage before it, so a stage that ends while the figures of the previous one
 //! are still being drawn supersedes them: that drawing stops at its next figure and the new one starts (the
@@ -21,6 +23,8 @@ use crate::plots::SpindleSeries;
 use crate::sections::CutSection;
 
 use super::{io_err, Simulated, StageError, MAX_READ_ROWS};
+use crate::metrics::Histogram;
+use crate::record::RunFiles;
 
 /// Points of one curve of a figure at most (a long run's curve keeps the largest value of each run of k
 /// consecutive points): about 16 per pixel column of the figures, so the PNG is drawn as from every point.
@@ -30,12 +34,43 @@ const MAX_PLOT_POINTS: usize = 20_000;
 /// drawn after the stages ([`crate::plots::read_spindle_series`]).
 type SpindleCache = Arc<Mutex<Vec<(PathBuf, Arc<SpindleSeries>)>>>;
 
+/// What the figures draw of a finished stage.
+pub(super) struct StageFigure {
+    stage: Stage,
+    /// The error ‖e‖ along s over the stations ([`error_curve`]), thinned to at most [`MAX_PLOT_POINTS`].
+    error: Vec<(f64, f64)>,
+    histogram: Histogram,
+    /// The speed profile of its run.
+    profile: trajectory::SpeedProfile,
+    /// The steps of its run.
+    steps: usize,
+    /// Its run files (the spindle figures read its run CSV).
+    files: Arc<RunFiles>,
+}
+
+impl StageFigure {
+    /// What the figures need of `sim`, the run of `stage`, its error curve over the stations of `sections`.
+    pub fn new(stage: Stage, sim: &Simulated, sections: Option<&[CutSection]>) -> Self {
+        Self {
+            stage,
+            error: error_curve(&sim.samples, sections, MAX_PLOT_POINTS),
+            histogram: sim.metrics.histogram.clone(),
+            profile: sim.trajectory.profile.clone(),
+            steps: sim.samples.len(),
+            files: sim.files.clone(),
+        }
+    }
+
+    /// The stage it shows.
+    pub fn stage(&self) -> Stage {
+        self.stage
+    }
+}
+
 /// What the figures of the stages finished so far are drawn from.
 pub(super) struct Input {
     /// The stages finished so far, in order.
-    pub finished: Vec<(Stage, Simulated)>,
-    /// The cutting sections (the error curves are drawn over their stations).
-    pub sections: Option<Vec<CutSection>>,
+    pub finished: Vec<Arc<StageFigure>>,
     /// The results folder.
     pub out: PathBuf,
     /// The error threshold (m), drawn on the error figure.
@@ -103,50 +138,54 @@ fn files(out: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
-/// `pts` thinned to at most `max` points: of each run of k = ⌈n / max⌉ consecutive points, the one of largest
-/// value (the peaks of an error curve stay visible).
-fn thin_peaks(pts: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
-    let k = pts.len().div_ceil(max.max(1)).max(1);
-    if k == 1 {
-        return pts;
+/// The error curve (s, ‖e‖) of a run over the common station range of `sections` (the error of the path where
+/// the tool meets the stock), else over its in-cut samples; thinned to at most `max` points: of each run of
+/// k = ⌈n / max⌉ consecutive points, the one of largest value (the first of equal ones), so that the peaks stay
+/// visible. Two passes over the samples, no copy of them.
+fn error_curve(
+    samples: &[ErrorSample],
+    sections: Option<&[CutSection]>,
+    max: usize,
+) -> Vec<(f64, f64)> {
+    let keep = |r: &&ErrorSample| match sections {
+        Some(secs) => secs.iter().any(|c| match c.stations {
+            Some((a, b)) => r.s >= a && r.s <= b,
+            None => r.in_cut && r.s >= c.run.0 && r.s <= c.run.1,
+        }),
+        None => r.in_cut,
+    };
+    let n = samples.iter().filter(keep).count();
+    let k = n.div_ceil(max.max(1)).max(1);
+    let mut out = Vec::with_capacity(n.div_ceil(k));
+    let (mut peak, mut m): (Option<(f64, f64)>, usize) = (None, 0);
+    for p in samples.iter().filter(keep).map(|r| (r.s, r.error().norm())) {
+        peak = Some(match peak {
+            Some(a) => {
+                if p.1 > a.1 {
+                    p
+                } else {
+                    a
+                }
+            }
+            None => p,
+        });
+        m += 1;
+        if m == k {
+            out.extend(peak.take());
+            m = 0;
+        }
     }
-    pts.chunks(k)
-        .filter_map(|c| {
-            c.iter()
-                .copied()
-                .reduce(|a, b| if b.1 > a.1 { b } else { a })
-        })
-        .collect()
+    out.extend(peak);
+    out
 }
 
 /// Draw the figures of `input`: the error figures on a thread of their own while this one draws the others;
 /// each figure is skipped once `stop` is raised.
 fn draw(input: &Input, stop: &AtomicBool, cache: &SpindleCache) -> Result<(), StageError> {
     let sims = &input.finished;
-    let series: Vec<(&str, Vec<(f64, f64)>)> = sims
+    let hists: Vec<(&str, &Histogram)> = sims
         .iter()
-        .map(|(n, s)| {
-            // Over the common station range (the error of the path where the tool meets the stock), else
-            // the in-cut samples.
-            let keep = |r: &ErrorSample| match &input.sections {
-                Some(secs) => secs.iter().any(|c| match c.stations {
-                    Some((a, b)) => r.s >= a && r.s <= b,
-                    None => r.in_cut && r.s >= c.run.0 && r.s <= c.run.1,
-                }),
-                None => r.in_cut,
-            };
-            let pts = s
-                .samples
-                .iter()
-                .filter(|r| keep(r))
-                .map(|r| (r.s, r.error().norm()))
-                .collect();
-            (n.name(), thin_peaks(pts, MAX_PLOT_POINTS))
-        })
-        .collect();
-    let hists: Vec<(&str, &crate::metrics::Histogram)> = sims
-        .iter()
-        .map(|(n, s)| (n.name(), &s.metrics.histogram))
+        .map(|s| (s.stage.name(), &s.histogram))
         .collect();
     let (out, threshold) = (&input.out, input.threshold);
     let stopped = || stop.load(Ordering::SeqCst);
@@ -155,8 +194,10 @@ fn draw(input: &Input, stop: &AtomicBool, cache: &SpindleCache) -> Result<(), St
             if stopped() {
                 return Ok(());
             }
-            let refs: Vec<(&str, &[(f64, f64)])> =
-                series.iter().map(|(n, p)| (*n, p.as_slice())).collect();
+            let refs: Vec<(&str, &[(f64, f64)])> = sims
+                .iter()
+                .map(|s| (s.stage.name(), s.error.as_slice()))
+                .collect();
             let stem = out.join("error_along_s");
             crate::plots::plot_error_along_s(&stem, &refs, threshold)
                 .map_err(|e| io_err(&stem, e))?;
@@ -188,10 +229,9 @@ fn feed_and_spindle(
     let dt = input.dt;
     let feeds: Vec<(&str, Vec<(f64, f64)>)> = sims
         .iter()
-        .map(|(n, s)| {
+        .map(|s| {
             // The profile at the run's steps (every k-th of a long run): s and ṡ as in its setpoints.
-            let profile = &s.trajectory.profile;
-            let steps = s.samples.len();
+            let (profile, steps) = (&s.profile, s.steps);
             let k = steps.div_ceil(MAX_PLOT_POINTS).max(1);
             let pts = (0..steps)
                 .step_by(k)
@@ -200,7 +240,7 @@ fn feed_and_spindle(
                     (st.s, st.s_dot)
                 })
                 .collect();
-            (n.name(), pts)
+            (s.stage.name(), pts)
         })
         .collect();
     let refs: Vec<(&str, &[(f64, f64)])> = feeds.iter().map(|(n, p)| (*n, p.as_slice())).collect();
@@ -210,7 +250,7 @@ fn feed_and_spindle(
         return Ok(());
     }
     let mut runs = Vec::with_capacity(sims.len());
-    for (n, s) in sims {
+    for s in sims {
         let csv = &s.files.run_csv;
         let known = {
             let c = cache.lock().unwrap_or_else(|e| e.into_inner());
@@ -224,12 +264,12 @@ fn feed_and_spindle(
                         .map_err(|e| io_err(csv, e))?,
                 );
                 let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
-                c.retain(|(p, _)| sims.iter().any(|(_, s)| s.files.run_csv == *p));
+                c.retain(|(p, _)| sims.iter().any(|s| s.files.run_csv == *p));
                 c.push((csv.clone(), v.clone()));
                 v
             }
         };
-        runs.push((n.name(), series));
+        runs.push((s.stage.name(), series));
     }
     let refs: Vec<(&str, &SpindleSeries)> = runs.iter().map(|(n, v)| (*n, &**v)).collect();
     crate::plots::plot_spindle_series(&input.out, &refs).map_err(|e| io_err(&input.out, e))?;

@@ -92,6 +92,7 @@ impl<T: Transport> Workflow<'_, T> {
         self.reference = None;
         if self.params.checkpoints && self.cosim.checkpoints() && !save.is_empty() {
             self.reference = Some(resim::Reference {
+                total: sim.samples.len(),
                 sim: sim.clone(),
                 steps: save.iter().map(|(k, _)| *k).collect(),
                 lazy: None,

@@ -157,7 +157,7 @@ impl WorkflowParams {
     }
 }
 
-/// One simulated trajectory with its results. What a run keeps in memory is its error samples (56 B per step);
+/// One simulated trajectory with its results. What a run keeps in memory is its error samples (48 B per step);
 /// its whole records are on disk ([`Simulated::records`]), so clones are cheap and a long program fits.
 #[derive(Debug, Clone)]
 pub struct Simulated {
@@ -213,8 +213,9 @@ pub struct Workflow<'a, T: Transport> {
     /// The command-to-TCP model the ILC identified in the compensation stage ([`crate::ilc`]): the feedrate
     /// stage re-compensates its sections with it.
     pub ilc_model: Option<crate::ilc::Fir>,
-    /// The stages finished so far, in order (for the figures drawn after each stage).
-    finished: Vec<(Stage, Simulated)>,
+    /// What the figures draw of the stages finished so far, in order ([`figures::StageFigure`]: not their
+    /// samples).
+    finished: Vec<Arc<figures::StageFigure>>,
     started: Instant,
     /// Names of the files this run wrote into `out` (listed in its manifest).
     written: BTreeSet<String>,
@@ -423,12 +424,12 @@ impl<'a, T: Transport> Workflow<'a, T> {
         if let Some(m) = st.get_mut(Stage::Optimised.name()) {
             m.gains = Some(self.summary.gains);
         }
-        self.finished.retain(|(n, _)| *n != stage);
-        self.finished.push((stage, sim.clone()));
+        self.finished.retain(|f| f.stage() != stage);
+        let fig = figures::StageFigure::new(stage, sim, self.sections.as_deref());
+        self.finished.push(Arc::new(fig));
         // (Drawn on a thread of their own: the next co-simulation does not wait for them, [`figures`].)
         let files = self.figures.submit(figures::Input {
             finished: self.finished.clone(),
-            sections: self.sections.clone(),
             out: self.out.clone(),
             threshold: self.params.metrics.threshold_m,
             dt: self.job.dt(),

@@ -29,6 +29,7 @@
 //! they are needed, [`super::runs`]).
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use ipc_types::Transport;
 use nalgebra::Vector3;
@@ -56,6 +57,41 @@ pub struct Reference {
     /// setpoints being the same up to it. Later runs that differ no earlier start there; the next such save
     /// replaces it.
     pub lazy: Option<usize>,
+    /// The reference run's number of steps: `sim.samples` may hold only its first ones ([`Self::trim`]).
+    pub total: usize,
+}
+
+impl Reference {
+    /// Keep only the samples a restart copies, those before its last checkpoint (the lazy one included,
+    /// [`Self::extend`] when it moves on), for a stage whose runs never splice: the reference's whole samples
+    /// are then freed with its run. A trimmed reference is never joined ([`Workflow::join_point`]).
+    pub fn trim(&mut self) {
+        let keep = self
+            .steps
+            .iter()
+            .copied()
+            .chain(self.lazy)
+            .max()
+            .unwrap_or(0);
+        if keep < self.sim.samples.len() {
+            self.sim.samples = Arc::new(self.sim.samples[..keep].to_vec());
+        }
+    }
+
+    /// Whether it holds its whole samples (not [`Self::trim`]med).
+    pub fn whole(&self) -> bool {
+        self.sim.samples.len() == self.total
+    }
+
+    /// The lazy checkpoint moved to the end of `prefix`, the samples of a run that began as this reference up
+    /// to there — the reference's own, bit for bit: same setpoints from the same state. A trimmed reference
+    /// keeps them, so that a restart there can copy them.
+    pub fn extend(&mut self, prefix: &[ErrorSample]) {
+        self.lazy = Some(prefix.len());
+        if self.sim.samples.len() < prefix.len() {
+            self.sim.samples = Arc::new(prefix.to_vec());
+        }
+    }
 }
 
 /// The first step whose setpoint differs between the two trajectories at `dt` (`None`: the same setpoints and
@@ -110,6 +146,7 @@ impl<T: Transport> Workflow<'_, T> {
             sim: sim.clone(),
             steps: at,
             lazy: None,
+            total: n,
         });
         Ok(())
     }
@@ -117,7 +154,7 @@ impl<T: Transport> Workflow<'_, T> {
     /// Where a run of `traj` becomes its reference's again ([`Join`]); `None` without a reference or when its
     /// last setpoint already differs.
     pub fn join_point(&self, traj: &Trajectory) -> Result<Option<Join>, StageError> {
-        let Some(r) = &self.reference else {
+        let Some(r) = self.reference.as_ref().filter(|r| r.whole()) else {
             return Ok(None);
         };
         let rt = &r.sim.trajectory;
@@ -160,12 +197,12 @@ impl<T: Transport> Workflow<'_, T> {
         let Some(r) = &self.reference else {
             return Ok(None);
         };
-        let k0 = first_difference(&r.sim.trajectory, traj, self.job.dt())?
-            .unwrap_or(r.sim.samples.len());
+        let k0 = first_difference(&r.sim.trajectory, traj, self.job.dt())?.unwrap_or(r.total);
         let saved = r.steps.iter().enumerate().map(|(i, k)| (*k, i as u64 + 1));
         Ok(saved
             .chain(r.lazy.map(|k| (k, LAZY_ID)))
-            .filter(|(k, _)| *k <= k0)
+            // (A trimmed reference offers the checkpoints whose samples before it holds: all of them.)
+            .filter(|(k, _)| *k <= k0 && *k <= r.sim.samples.len())
             .max_by_key(|(k, _)| *k)
             .map(|(k, id)| (k, id, r.clone(), k0)))
     }

@@ -181,7 +181,7 @@ pub enum Trial {
 }
 
 /// A trial stopped before its end and kept resumable: its trajectory, its files and its ILC signals
-/// ([`crate::ilc::Signals`], every `stride`-th step: not the samples, 56 B a step) up to the stop, the peers'
+/// ([`crate::ilc::Signals`], every `stride`-th step: not the samples, 48 B a step) up to the stop, the peers'
 /// state there saved under checkpoint `id`.
 pub struct Pending {
     traj: Trajectory,
@@ -285,7 +285,7 @@ impl<T: Transport> Workflow<'_, T> {
         let resume = self.resume_point(traj)?;
         let (first, k0) = match &resume {
             Some((c, id, r, k0)) => {
-                sink.prefill(&r.sim.samples, &r.sim.files, *c, r.sim.samples.len())
+                sink.prefill(&r.sim.samples, &r.sim.files, *c, r.total)
                     .map_err(resim::copy_err)?;
                 self.cosim.restore(*id)?;
                 (*c, Some(*k0))
@@ -358,8 +358,8 @@ impl<T: Transport> Workflow<'_, T> {
             }
             if lazy == Some(at) {
                 self.cosim.save(resim::LAZY_ID)?;
-                if let Some(r) = &mut self.reference {
-                    r.lazy = Some(at);
+                if let (Some(r), Some(prefix)) = (&mut self.reference, sink.samples().get(..at)) {
+                    r.extend(prefix);
                 }
                 tracing::debug!(step = at, "checkpoint at the first changed setpoint");
             }
