@@ -39,6 +39,17 @@ fn optimiser_wait(wait: WaitConfig) -> WaitConfig {
     }
 }
 
+/// The receive timing of an in-process set's robot and cutter: no spinning, as the binaries' while a run
+/// shares the cores with other sets (`Control::shared`). The test harness runs its tests' sets side by side on
+/// the machine's cores; spinning threads would take the cores from the ones working (`tests/tests/ilc.rs` took
+/// 3× longer on 2 cores). Only the timing depends on it, never a result.
+pub fn inproc_wait() -> WaitConfig {
+    WaitConfig {
+        spin: Duration::ZERO,
+        ..WaitConfig::default()
+    }
+}
+
 /// The cutter engine named as on the command line (`dexel`, `analytic`).
 fn cutter_engine_named(name: &str) -> Result<job::Engine> {
     <job::Engine as clap::ValueEnum>::from_str(name, false)
@@ -215,7 +226,7 @@ impl InprocSet {
         let engine =
             cutter_proc::setup::engine_from_job(&job, cutter_engine_named(cutter_engine)?)?;
         let [o, r, c] = inproc::inproc_set();
-        let wait = WaitConfig::default();
+        let wait = inproc_wait();
         let lengths = robot_proc::tool_length::ToolLengths::from_job(&job);
         let robot = std::thread::spawn(move || {
             let mut ep = Endpoint::new(r, wait);
