@@ -26,6 +26,7 @@
 //! dispatches to these modules.
 
 pub mod analytic;
+pub mod angle;
 pub mod checks;
 pub mod dexel;
 pub mod engagement;

@@ -103,8 +103,12 @@ pub fn standalone(
     let mut write_err = writeln!(w, "{}", ipc_types::csv::FORCE_COLUMNS).err();
     let mut read_err = None;
     let states = rows.map_while(|r| r.map_err(|e| read_err = Some(e)).ok());
+    let mut line = String::with_capacity(256);
     let run = run_standalone_each(eng.as_mut(), states, job.dt(), |f| {
-        write_err = writeln!(w, "{}", ipc_types::csv::force_row(f)).err();
+        line.clear();
+        ipc_types::csv::push_force_row(&mut line, f);
+        line.push('\n');
+        write_err = w.write_all(line.as_bytes()).err();
         write_err.is_none()
     });
     if let Some(e) = read_err {

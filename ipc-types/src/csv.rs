@@ -1,6 +1,7 @@
 //! The messages in file form: one CSV row per message, so that robot-proc and cutter-proc can run on their
 //! own from files (`standalone`) and files can be compared across runs. Columns are SI, world frame.
-//! Floating-point values are written in Rust's shortest round-trip form, so reading back is exact.
+//! Floating-point values are written in Rust's shortest round-trip form (`Display`, written by
+//! [`crate::float_text`]), so reading back is exact.
 //!
 //! Setpoint and TCP-state rows end with the step's [`Machine`] state — `tool` (T number, 0 = the job's
 //! `[tool]`), `spindle` ([`SpindleMode`] code: 0 the job's, 1 M3, 2 M4, 3 M5) and `spindle_speed_rad_s`
@@ -61,13 +62,14 @@ const UNITLESS_TCP_COLUMNS: &str =
 /// Force columns before units in the names.
 const UNITLESS_FORCE_COLUMNS: &str = "step,t,fx,fy,fz,mx,my,mz,in_cut,max_chip,removed_volume";
 
-fn join(step: u64, vals: &[f64]) -> String {
-    let mut s = step.to_string();
+/// Append `step` and `vals`, comma-separated, to `s`.
+fn push_joined(s: &mut String, step: u64, vals: impl IntoIterator<Item = f64>) {
+    use std::fmt::Write;
+    let _ = write!(s, "{step}");
     for v in vals {
         s.push(',');
-        s.push_str(&v.to_string());
+        crate::float_text::push_f64(s, v);
     }
-    s
 }
 
 /// The machine columns of a row (tool and spindle code are whole numbers, exact in f64).
@@ -75,39 +77,61 @@ fn machine_values(m: &Machine) -> [f64; 3] {
     [f64::from(m.tool), f64::from(m.spindle), m.spindle_speed]
 }
 
+/// Append the CSV row of one setpoint (no newline) to `s`.
+pub fn push_setpoint_row(s: &mut String, m: &Setpoint) {
+    let v = [m.header.time, m.s, m.feed]
+        .into_iter()
+        .chain(m.position)
+        .chain(m.orientation)
+        .chain(m.linear_velocity)
+        .chain(m.angular_velocity)
+        .chain(m.linear_acceleration)
+        .chain(m.angular_acceleration)
+        .chain(machine_values(&m.machine));
+    push_joined(s, m.header.step, v);
+}
+
 /// One setpoint as a CSV row.
 pub fn setpoint_row(m: &Setpoint) -> String {
-    let mut v = vec![m.header.time, m.s, m.feed];
-    v.extend(m.position);
-    v.extend(m.orientation);
-    v.extend(m.linear_velocity);
-    v.extend(m.angular_velocity);
-    v.extend(m.linear_acceleration);
-    v.extend(m.angular_acceleration);
-    v.extend(machine_values(&m.machine));
-    join(m.header.step, &v)
+    let mut s = String::with_capacity(512);
+    push_setpoint_row(&mut s, m);
+    s
+}
+
+/// Append the CSV row of one TCP state (no newline) to `s`.
+pub fn push_tcp_row(s: &mut String, m: &TcpState) {
+    let v = [m.header.time]
+        .into_iter()
+        .chain(m.position)
+        .chain(m.orientation)
+        .chain(m.linear_velocity)
+        .chain(m.angular_velocity)
+        .chain(machine_values(&m.machine));
+    push_joined(s, m.header.step, v);
 }
 
 /// One TCP state as a CSV row.
 pub fn tcp_row(m: &TcpState) -> String {
-    let mut v = vec![m.header.time];
-    v.extend(m.position);
-    v.extend(m.orientation);
-    v.extend(m.linear_velocity);
-    v.extend(m.angular_velocity);
-    v.extend(machine_values(&m.machine));
-    join(m.header.step, &v)
+    let mut s = String::with_capacity(384);
+    push_tcp_row(&mut s, m);
+    s
+}
+
+/// Append the CSV row of one milling force (no newline) to `s`.
+pub fn push_force_row(s: &mut String, m: &MillingForce) {
+    let v = [m.header.time]
+        .into_iter()
+        .chain(m.force)
+        .chain(m.moment)
+        .chain([m.in_cut as f64, m.max_chip_thickness, m.removed_volume]);
+    push_joined(s, m.header.step, v);
 }
 
 /// One milling force as a CSV row.
 pub fn force_row(m: &MillingForce) -> String {
-    let mut v = vec![m.header.time];
-    v.extend(m.force);
-    v.extend(m.moment);
-    v.push(m.in_cut as f64);
-    v.push(m.max_chip_thickness);
-    v.push(m.removed_volume);
-    join(m.header.step, &v)
+    let mut s = String::with_capacity(256);
+    push_force_row(&mut s, m);
+    s
 }
 
 fn csv_error(file: &str, line: usize, message: String) -> CsvError {

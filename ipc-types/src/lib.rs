@@ -74,6 +74,7 @@
 
 pub mod csv;
 pub mod endpoint;
+pub mod float_text;
 pub mod messages;
 pub mod names;
 pub mod process;

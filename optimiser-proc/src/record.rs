@@ -7,7 +7,6 @@
 //! metrics, the compensation and the feedrate stage need ([`ErrorSample`], 48 B per step) — so a long program's
 //! runs cost disk, not RAM. Files are read back where the whole record is needed ([`read_run_csv`]: the report).
 
-use std::fmt::Write as _;
 use std::io::{BufRead, BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
@@ -121,13 +120,19 @@ fn push_row(s: &mut String, r: &StepRecord) {
         if i > 0 {
             s.push(',');
         }
-        let _ = write!(s, "{x}");
+        ipc_types::float_text::push_f64(s, *x);
     }
-    let _ = writeln!(
-        s,
-        ",{},{},{},{},{}",
-        r.in_cut as u8, r.max_chip, r.removed_volume, r.spindle_torque, r.spindle_power
-    );
+    s.push_str(if r.in_cut { ",1" } else { ",0" });
+    for x in [
+        r.max_chip,
+        r.removed_volume,
+        r.spindle_torque,
+        r.spindle_power,
+    ] {
+        s.push(',');
+        ipc_types::float_text::push_f64(s, x);
+    }
+    s.push('\n');
 }
 
 /// [`run_csv`] decimated for long runs: every step where the tool cuts, every `every`-th step elsewhere, and the
@@ -373,7 +378,7 @@ impl RunSink {
             }
         }
         self.line.clear();
-        self.line.push_str(&ipc_types::csv::tcp_row(tcp));
+        ipc_types::csv::push_tcp_row(&mut self.line, tcp);
         self.line.push('\n');
         if let Err(e) = self.tcp.write_all(self.line.as_bytes()) {
             self.failed = Some((self.files.tcp_csv.clone(), e));

@@ -159,7 +159,7 @@ fn standalone(a: &StandaloneArgs) -> i32 {
     let mut text = String::from(ipc_types::csv::TCP_COLUMNS);
     text.push('\n');
     for s in &states {
-        text.push_str(&ipc_types::csv::tcp_row(s));
+        ipc_types::csv::push_tcp_row(&mut text, s);
         text.push('\n');
     }
     if let Err(e) = std::fs::write(&a.out, text) {

@@ -30,13 +30,14 @@
 //! to f_z·sin φ is 0.9 % (up-milling) and 1.2 % (down-milling) of f_z at the default settings, and the mean
 //! forces are within 1 % of the closed form (tests `dexel_straight_cut`, `dexel_convergence`).
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::PI;
 
 use nalgebra::Vector3;
 
 use super::engine::DexelEngine;
 use super::frame::{chord, Frame};
 use super::grid::TriDexel;
+use crate::angle::rem_euclid_tau;
 
 /// Tolerance on heights above the tip (m): a row through the tip plane itself is not on the fluted part.
 const U_EPS: f64 = 1e-9;
@@ -288,7 +289,7 @@ impl DexelEngine {
                             // where both rays meet material: the interpolation)
                             let rel = |rho: &Vector3<f64>| {
                                 let psi = rho.dot(&f.yt).atan2(rho.dot(&f.xt));
-                                (psi - theta + PI).rem_euclid(TAU) - PI
+                                rem_euclid_tau(psi - theta + PI) - PI
                             };
                             let h = if near.1 <= 0.0 {
                                 0.0

@@ -32,6 +32,7 @@ use nalgebra::Vector3;
 
 use super::engine::DexelEngine;
 use super::frame::{chord, Frame};
+use crate::angle::rem_euclid_tau;
 
 /// Restrict the bounds [lo, hi] to α + β·s ≥ 0: raise `lo` or lower `hi`, or close the range (`open` =
 /// false) when no s satisfies it. A range is then clipped by the bounds (lo.max, hi.min: exact, so the order
@@ -231,7 +232,7 @@ impl DexelEngine {
                                 continue;
                             }
                             let psi = rho.dot(&f.yt).atan2(rho.dot(&f.xt));
-                            let rel = (psi - (psi_a + 0.5 * span) + PI).rem_euclid(TAU) - PI;
+                            let rel = rem_euclid_tau(psi - (psi_a + 0.5 * span) + PI) - PI;
                             let tau = (rel / span).clamp(-0.5 - 0.05, 0.5);
                             *s_end += tau * n.dot(shift) / ne;
                         }
@@ -323,7 +324,7 @@ impl DexelEngine {
                             let sh = TAU * mm as f64;
                             rem += cut((a_start + sh) / kh, (a_end + sh) / kh, ray);
                         }
-                    } else if (-a_start).rem_euclid(TAU) <= a_end - a_start {
+                    } else if rem_euclid_tau(-a_start) <= a_end - a_start {
                         rem += cut(u_lo, u_hi, ray);
                     }
                     removed[g] += rem * area;

@@ -27,8 +27,12 @@ fn write_setpoints(
     let rows = crate::plan::stream(traj, dt).map_err(std::io::Error::other)?;
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(w, "{}", ipc_types::csv::SETPOINT_COLUMNS)?;
+    let mut line = String::with_capacity(512);
     for (sp, _) in rows {
-        writeln!(w, "{}", ipc_types::csv::setpoint_row(&sp))?;
+        line.clear();
+        ipc_types::csv::push_setpoint_row(&mut line, &sp);
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
     }
     w.flush()
 }
