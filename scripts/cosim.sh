@@ -159,9 +159,11 @@ start() { # name argv...
 }
 
 interrupted=0
+robot_export=""
 on_signal() {
     interrupted=1
     for p in "${pids[@]}"; do kill -INT "$p" 2> /dev/null; done
+    [ -n "$robot_export" ] && kill -INT "$robot_export" 2> /dev/null
 }
 trap on_signal INT TERM
 
@@ -263,6 +265,12 @@ case "$opt_code" in
        esac ;;
 esac
 if [ "$interrupted" = 1 ] && [ "$status" -eq 0 ]; then status=130; fi
+# The robot programs of the corrected trajectory (robot/joints.csv, robot/corrected.val3, robot/corrected.mod; README
+# "A robot program"), written beside the part's cut below (each process takes one core).
+if [ "$check" = 0 ] && [ "$status" -eq 0 ] && [ -f "$out/corrected_setpoints.csv" ]; then
+    "$bin/robot-proc" export --job "$job" --setpoints "$out/corrected_setpoints.csv" --out "$out/robot" &
+    robot_export=$!
+fi
 # The machined part: the final stage's stock, cut again by the dexel engine along that stage's actual TCP states
 # (final_tcp.csv), written as a closed, manifold binary STL in mm in the job's program frame (part.stl, with the
 # forces of that cut in final_forces.csv).
@@ -281,9 +289,9 @@ for st in initial compensated optimised; do
         stage_parts+=("part_$st.stl" "forces_$st.csv")
     fi
 done
-# The robot programs of the corrected trajectory (robot/joints.csv, robot/corrected.val3, robot/corrected.mod; README "A robot program").
-[ "$check" = 0 ] && [ "$status" -eq 0 ] && [ -f "$out/corrected_setpoints.csv" ] && { "$bin/robot-proc" export --job "$job" \
-    --setpoints "$out/corrected_setpoints.csv" --out "$out/robot" || echo "cosim.sh: warning: no robot program (robot/)" >&2; }
+if [ -n "$robot_export" ]; then
+    wait "$robot_export" || echo "cosim.sh: warning: no robot program (robot/)" >&2
+fi
 [ "$check" = 0 ] && add_to_manifest part.stl final_forces.csv robot/joints.csv robot/corrected.val3 robot/corrected.mod "${stage_parts[@]}"
 # The filters end when their process's stderr closes: let them flush before returning.
 for f in "${filters[@]}"; do wait "$f" 2> /dev/null; done
