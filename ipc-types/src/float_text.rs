@@ -1,14 +1,16 @@
 //! Floating-point numbers as CSV text, fast: the same text as Rust's `Display` for `f64` (the shortest
-//! decimal that reads back to the same value, never in exponent form), byte for byte, in about half the time.
+//! decimal that reads back to the same value, never in exponent form), byte for byte, and faster
+//! (BENCHMARKS.md, `benches/float_text.rs`).
 //!
 //! The digits come from Ryū (Adams, "Ryū: fast float-to-string conversion", PLDI 2018; the `ryu` crate), which
 //! gives the same shortest, closest digits as the standard library's Grisu/Dragon except where two shortest
 //! decimals are equally close to the value: Ryū then takes the even last digit, the standard library the
-//! upper one. Such a tie needs the value's exact decimal expansion to be one digit longer than the shortest,
-//! i.e. at most 18 significant digits. A value m·2^e (m odd) with e < 0 has the exact expansion m·5^(−e) / 10^(−e),
-//! whose digits number at least 0.699·(−e): with −e > 25 it has more than 18, so no tie; the few others
-//! (short binary fractions: 0.5, 3.75 …) and non-integers beyond are written by `Display` itself, and integers
-//! below 2^52 by integer formatting. Ryū's exponent form (`1.5e-7`) is expanded into `Display`'s plain digits.
+//! one away from zero. Such a tie needs the value's exact decimal expansion to be one digit longer than the
+//! shortest, i.e. at most 18 significant digits. A value m·2^e (m odd) with e < 0 has the exact expansion
+//! m·5^(−e) / 10^(−e), whose digits number at least 0.699·(−e): with −e > 25 it has more than 18, so no tie;
+//! the few others (short binary fractions: 0.5, 3.75 …) and integers from 2^52 up are written by `Display`
+//! itself, and integers below 2^52 by integer formatting. Ryū's exponent form (`1.5e-7`) is expanded into
+//! `Display`'s plain digits.
 
 use std::fmt::Write;
 
