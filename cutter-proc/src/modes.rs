@@ -105,10 +105,9 @@ pub fn standalone(
     let states = rows.map_while(|r| r.map_err(|e| read_err = Some(e)).ok());
     let mut line = String::with_capacity(256);
     let run = run_standalone_each(eng.as_mut(), states, job.dt(), |f| {
-        line.clear();
-        ipc_types::csv::push_force_row(&mut line, f);
-        line.push('\n');
-        write_err = w.write_all(line.as_bytes()).err();
+        write_err =
+            ipc_types::csv::write_line(&mut w, &mut line, |l| ipc_types::csv::push_force_row(l, f))
+                .err();
         write_err.is_none()
     });
     if let Some(e) = read_err {

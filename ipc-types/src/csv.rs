@@ -62,14 +62,34 @@ const UNITLESS_TCP_COLUMNS: &str =
 /// Force columns before units in the names.
 const UNITLESS_FORCE_COLUMNS: &str = "step,t,fx,fy,fz,mx,my,mz,in_cut,max_chip,removed_volume";
 
+/// Append `vals` to `s`, comma-separated ([`crate::float_text`]).
+pub fn push_values(s: &mut String, vals: impl IntoIterator<Item = f64>) {
+    for (i, v) in vals.into_iter().enumerate() {
+        if i > 0 {
+            s.push(',');
+        }
+        crate::float_text::push_f64(s, v);
+    }
+}
+
 /// Append `step` and `vals`, comma-separated, to `s`.
 fn push_joined(s: &mut String, step: u64, vals: impl IntoIterator<Item = f64>) {
     use std::fmt::Write;
-    let _ = write!(s, "{step}");
-    for v in vals {
-        s.push(',');
-        crate::float_text::push_f64(s, v);
-    }
+    let _ = write!(s, "{step},");
+    push_values(s, vals);
+}
+
+/// Write one line to `w`: `line` cleared, filled by `fill`, ended by a newline (a buffer reused from row to
+/// row).
+pub fn write_line(
+    w: &mut impl std::io::Write,
+    line: &mut String,
+    fill: impl FnOnce(&mut String),
+) -> std::io::Result<()> {
+    line.clear();
+    fill(line);
+    line.push('\n');
+    w.write_all(line.as_bytes())
 }
 
 /// The machine columns of a row (tool and spindle code are whole numbers, exact in f64).

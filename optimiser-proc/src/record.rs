@@ -115,23 +115,14 @@ fn push_row(s: &mut String, r: &StepRecord) {
         r.force.x,
         r.force.y,
         r.force.z,
-    ];
-    for (i, x) in v.iter().enumerate() {
-        if i > 0 {
-            s.push(',');
-        }
-        ipc_types::float_text::push_f64(s, *x);
-    }
-    s.push_str(if r.in_cut { ",1" } else { ",0" });
-    for x in [
+        // (1 and 0 are written as integers)
+        f64::from(u8::from(r.in_cut)),
         r.max_chip,
         r.removed_volume,
         r.spindle_torque,
         r.spindle_power,
-    ] {
-        s.push(',');
-        ipc_types::float_text::push_f64(s, x);
-    }
+    ];
+    ipc_types::csv::push_values(s, v);
     s.push('\n');
 }
 
@@ -377,10 +368,10 @@ impl RunSink {
                 return;
             }
         }
-        self.line.clear();
-        ipc_types::csv::push_tcp_row(&mut self.line, tcp);
-        self.line.push('\n');
-        if let Err(e) = self.tcp.write_all(self.line.as_bytes()) {
+        let written = ipc_types::csv::write_line(&mut self.tcp, &mut self.line, |l| {
+            ipc_types::csv::push_tcp_row(l, tcp)
+        });
+        if let Err(e) = written {
             self.failed = Some((self.files.tcp_csv.clone(), e));
         }
     }

@@ -29,10 +29,9 @@ fn write_setpoints(
     writeln!(w, "{}", ipc_types::csv::SETPOINT_COLUMNS)?;
     let mut line = String::with_capacity(512);
     for (sp, _) in rows {
-        line.clear();
-        ipc_types::csv::push_setpoint_row(&mut line, &sp);
-        line.push('\n');
-        w.write_all(line.as_bytes())?;
+        ipc_types::csv::write_line(&mut w, &mut line, |l| {
+            ipc_types::csv::push_setpoint_row(l, &sp)
+        })?;
     }
     w.flush()
 }
