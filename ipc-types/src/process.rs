@@ -13,6 +13,31 @@ use crate::transport::iox::{self, IoxTransport};
 /// Help text block on exit codes, shared by the binaries' `--help`.
 pub const EXIT_CODES_HELP: &str = "Exit codes:\n  0    success\n  1    run failed (model failure, peer failure or stall, protocol error)\n  2    bad input (CLI, job file, model file, CSV, a check of the job by any process), with file and line\n  130  interrupted (SIGINT/SIGTERM here or in a peer)";
 
+/// Blocks of at least this size (bytes) are mapped for themselves and unmapped when freed
+/// ([`bound_heap_retention`]).
+pub const HEAP_MMAP_THRESHOLD: usize = 1 << 20;
+
+/// Make freed memory go back to the system, so a long workflow's resident memory follows what it holds
+/// (glibc only; elsewhere nothing changes). Call first in `main`, before any thread starts.
+///
+/// By default glibc raises its mmap threshold to the size of each large block freed (up to 32 MiB) and gives each
+/// thread an arena of its own: a workflow that holds run after run of per-step samples (Vecs of tens of MB grown
+/// by doubling) and builds figures and ILC updates on threads keeps those blocks in the heap and the arenas after
+/// they are freed. Here blocks of [`HEAP_MMAP_THRESHOLD`] and more are always mapped (freed, they are unmapped;
+/// grown, `mremap` moves no bytes) and every thread shares one arena. Only memory changes, no result: a
+/// 2.6 M-step workflow's optimiser peaked at 60 MB instead of 83 MB (BENCHMARKS.md, "The allocator's retention").
+pub fn bound_heap_retention() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        const THRESHOLD: libc::c_int = HEAP_MMAP_THRESHOLD as libc::c_int;
+        // SAFETY: mallopt only sets two parameters of the allocator; it is called before any thread exists.
+        unsafe {
+            libc::mallopt(libc::M_MMAP_THRESHOLD, THRESHOLD);
+            libc::mallopt(libc::M_ARENA_MAX, 1);
+        }
+    }
+}
+
 /// Tell the peers of co-simulation `prefix` that `role` gives up, when no endpoint exists yet (bad input found
 /// before the transport was set up). Best effort: errors are ignored.
 pub fn abort_peers(prefix: &str, role: Role, exit_code: i32, reason: &str) {

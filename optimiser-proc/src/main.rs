@@ -22,6 +22,7 @@ use trajectory::Trajectory;
 use cli::{Cli, Command, ConnectArgs, RunArgs};
 
 fn main() -> ExitCode {
+    ipc_types::process::bound_heap_retention();
     let cli = Cli::parse();
     init_tracing(&cli.log_level);
     ExitCode::from(real_main(cli) as u8)
