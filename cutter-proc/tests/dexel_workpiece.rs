@@ -149,9 +149,33 @@ fn stl_surface_bounds_the_dexel_volume() {
     assert!(vz < stock.volume() - 0.9 * R * AP * 0.006);
     let path = std::env::temp_dir().join(format!("cutter-proc-test-{}.stl", std::process::id()));
     w.write_stl(&path, &StlFrame::world_m()).unwrap();
-    let len = std::fs::metadata(&path).unwrap().len();
+    let bytes = std::fs::read(&path).unwrap();
     std::fs::remove_file(&path).unwrap();
-    assert_eq!(len, 84 + 50 * tris.len() as u64);
+    assert_eq!(bytes.len() as u64, 84 + 50 * tris.len() as u64);
+    // streamed: the count written over its placeholder, then surface_triangles' triangles in their order
+    assert_eq!(
+        u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize,
+        tris.len()
+    );
+    for (k, t) in tris.iter().enumerate() {
+        let rec = &bytes[84 + 50 * k..84 + 50 * (k + 1)];
+        for (c, x) in t.iter().flatten().enumerate() {
+            assert_eq!(
+                rec[4 * c..4 * c + 4],
+                x.to_le_bytes(),
+                "triangle {k}, value {c}"
+            );
+        }
+        assert_eq!(rec[48..], [0, 0]);
+    }
+    // into a stream that already holds bytes: the count lands after this surface's own header, and the stream
+    // ends after its last triangle
+    let mut cur = std::io::Cursor::new(vec![7u8; 5]);
+    cur.set_position(5);
+    w.write_stl_to(&mut cur, &StlFrame::world_m()).unwrap();
+    assert_eq!(cur.position() as usize, 5 + bytes.len());
+    assert_eq!(cur.get_ref()[..5], [7u8; 5]);
+    assert_eq!(&cur.get_ref()[5..], &bytes[..]);
 }
 
 #[test]

@@ -21,7 +21,7 @@
 //!
 //! Frame and units of the file: [`StlFrame`] (the optimiser's results: mm in the job's program frame).
 
-use std::io::Write;
+use std::io::{Seek, SeekFrom, Write};
 use std::path::Path;
 
 use nalgebra::{Isometry3, Point3};
@@ -132,9 +132,6 @@ fn union(a: &[[f32; 2]], b: &[[f32; 2]]) -> Vec<[f32; 2]> {
 type Line = (usize, usize);
 /// A column's material intervals.
 type Column<'a> = &'a [[f32; 2]];
-/// A side face to triangulate: outward normal, its vertical lines L and R (counter-clockwise seen from
-/// outside), z range.
-type SideFace = ([f64; 3], Line, Line, f32, f32);
 
 /// The z quantum of the surface (m): interval ends are rounded to multiples of it, so that two distinct ends
 /// stay distinct in f32 far from the origin (1 µm is 8 f32 steps at 1.5 m in mm).
@@ -191,6 +188,16 @@ impl TriDexel {
     /// The closed, manifold staircase surface of the z-dexels (counter-clockwise seen from outside), in
     /// `frame` (module doc).
     pub fn surface_triangles(&self, frame: &StlFrame) -> Vec<Triangle> {
+        let mut tris = Vec::new();
+        self.for_each_triangle(frame, |t| tris.push(t));
+        tris
+    }
+
+    /// The triangles of [`TriDexel::surface_triangles`], in the same order, handed to `emit` one by one instead
+    /// of collected: the tops and bottoms of every column, then its side faces column by column. What is held
+    /// is the columns' intervals and the z breaks of the vertical lines, not the triangles (a long program's
+    /// part has tens of millions).
+    pub fn for_each_triangle(&self, frame: &StlFrame, mut emit: impl FnMut(Triangle)) {
         let g = self.grid(2);
         let [nx, ny] = g.counts;
         let s = self.spacing();
@@ -205,21 +212,6 @@ impl TriDexel {
             ny,
         );
         let col = |i: usize, j: usize| -> &[[f32; 2]] { &cols[j * nx + i] };
-        // Every z at which a column around the vertical line (i, j) starts or ends an interval.
-        let mut breaks: Vec<Vec<f32>> = Vec::with_capacity((nx + 1) * (ny + 1));
-        for j in 0..=ny {
-            for i in 0..=nx {
-                let mut z: Vec<f32> = Vec::new();
-                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    if i >= di && j >= dj && i - di < nx && j - dj < ny {
-                        z.extend(col(i - di, j - dj).iter().flatten());
-                    }
-                }
-                z.sort_by(f32::total_cmp);
-                z.dedup();
-                breaks.push(z);
-            }
-        }
         let corner = |i: usize, j: usize, z: f32| -> [f32; 3] {
             frame.point([
                 min[0] + i as f64 * s[0],
@@ -227,18 +219,14 @@ impl TriDexel {
                 z0 + f64::from(z),
             ])
         };
-        let mut tris = Vec::new();
         let mut quad = |n: [f64; 3], v: [[f32; 3]; 4]| {
             let n = frame.normal(n);
-            tris.push([n, v[0], v[1], v[2]]);
-            tris.push([n, v[0], v[2], v[3]]);
+            emit([n, v[0], v[1], v[2]]);
+            emit([n, v[0], v[2], v[3]]);
         };
-        let mut sides: Vec<SideFace> = Vec::new();
-        let mut diff = Vec::new();
         for j in 0..ny {
             for i in 0..nx {
-                let c = col(i, j);
-                for &[a, b] in c {
+                for &[a, b] in col(i, j) {
                     quad(
                         [0.0, 0.0, 1.0],
                         [
@@ -258,6 +246,28 @@ impl TriDexel {
                         ],
                     );
                 }
+            }
+        }
+        // Every z at which a column around the vertical line (i, j) starts or ends an interval.
+        let mut breaks: Vec<Vec<f32>> = Vec::with_capacity((nx + 1) * (ny + 1));
+        for j in 0..=ny {
+            for i in 0..=nx {
+                let mut z: Vec<f32> = Vec::new();
+                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    if i >= di && j >= dj && i - di < nx && j - dj < ny {
+                        z.extend(col(i - di, j - dj).iter().flatten());
+                    }
+                }
+                z.sort_by(f32::total_cmp);
+                z.dedup();
+                breaks.push(z);
+            }
+        }
+        let mut diff = Vec::new();
+        let (mut lz, mut rz) = (Vec::new(), Vec::new());
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = col(i, j);
                 // The four sides, with their vertical lines L, R in counter-clockwise order seen from outside.
                 let nbrs: [(Option<Column>, [f64; 3], Line, Line); 4] = [
                     (
@@ -288,50 +298,55 @@ impl TriDexel {
                 for (nb, n, l, r) in nbrs {
                     difference(c, nb.unwrap_or(&[]), &mut diff);
                     for &[a, b] in &diff {
-                        sides.push((n, l, r, a, b));
+                        let chain = |(i, j): Line, out: &mut Vec<f32>| {
+                            out.clear();
+                            out.extend(
+                                breaks[j * (nx + 1) + i]
+                                    .iter()
+                                    .copied()
+                                    .filter(|z| *z >= a && *z <= b),
+                            );
+                        };
+                        chain(l, &mut lz);
+                        chain(r, &mut rz);
+                        let nf = frame.normal(n);
+                        let (mut p, mut q) = (0, 0);
+                        // Zipper between the two chains, from z = a up to z = b.
+                        while p + 1 < lz.len() || q + 1 < rz.len() {
+                            let up_right =
+                                p + 1 >= lz.len() || (q + 1 < rz.len() && rz[q + 1] <= lz[p + 1]);
+                            if up_right {
+                                emit([
+                                    nf,
+                                    corner(l.0, l.1, lz[p]),
+                                    corner(r.0, r.1, rz[q]),
+                                    corner(r.0, r.1, rz[q + 1]),
+                                ]);
+                                q += 1;
+                            } else {
+                                emit([
+                                    nf,
+                                    corner(l.0, l.1, lz[p]),
+                                    corner(r.0, r.1, rz[q]),
+                                    corner(l.0, l.1, lz[p + 1]),
+                                ]);
+                                p += 1;
+                            }
+                        }
                     }
                 }
             }
         }
-        for (n, l, r, a, b) in sides {
-            let chain = |(i, j): (usize, usize)| -> Vec<f32> {
-                breaks[j * (nx + 1) + i]
-                    .iter()
-                    .copied()
-                    .filter(|z| *z >= a && *z <= b)
-                    .collect()
-            };
-            let (lz, rz) = (chain(l), chain(r));
-            let nf = frame.normal(n);
-            let (mut p, mut q) = (0, 0);
-            // Zipper between the two chains, from z = a up to z = b.
-            while p + 1 < lz.len() || q + 1 < rz.len() {
-                let up_right = p + 1 >= lz.len() || (q + 1 < rz.len() && rz[q + 1] <= lz[p + 1]);
-                if up_right {
-                    tris.push([
-                        nf,
-                        corner(l.0, l.1, lz[p]),
-                        corner(r.0, r.1, rz[q]),
-                        corner(r.0, r.1, rz[q + 1]),
-                    ]);
-                    q += 1;
-                } else {
-                    tris.push([
-                        nf,
-                        corner(l.0, l.1, lz[p]),
-                        corner(r.0, r.1, rz[q]),
-                        corner(l.0, l.1, lz[p + 1]),
-                    ]);
-                    p += 1;
-                }
-            }
-        }
-        tris
     }
 
-    /// Write the surface as binary STL to `w`, in `frame`.
-    pub fn write_stl_to(&self, w: &mut impl Write, frame: &StlFrame) -> std::io::Result<()> {
-        let tris = self.surface_triangles(frame);
+    /// Write the surface as binary STL to `w`, in `frame`: the triangles streamed as they are made, their
+    /// count written over its placeholder at the end (hence `Seek`). More than 2³² − 1 triangles (the format's
+    /// limit) is an error.
+    pub fn write_stl_to(
+        &self,
+        w: &mut (impl Write + Seek),
+        frame: &StlFrame,
+    ) -> std::io::Result<()> {
         let mut header = [0u8; 80];
         let text = if frame.scale == 1e3 {
             &b"cutter-proc tri-dexel workpiece (mm)"[..]
@@ -339,16 +354,40 @@ impl TriDexel {
             &b"cutter-proc tri-dexel workpiece"[..]
         };
         header[..text.len()].copy_from_slice(text);
+        let start = w.stream_position()?;
         w.write_all(&header)?;
-        w.write_all(&(tris.len() as u32).to_le_bytes())?;
-        for t in &tris {
-            for v in t {
-                for c in v {
-                    w.write_all(&c.to_le_bytes())?;
-                }
+        w.write_all(&0u32.to_le_bytes())?;
+        let mut count = 0u64;
+        let mut failed = None;
+        let mut record = [0u8; 50];
+        self.for_each_triangle(frame, |t| {
+            if failed.is_some() {
+                return;
             }
-            w.write_all(&[0, 0])?;
+            for (k, c) in t.iter().flatten().enumerate() {
+                record[4 * k..4 * k + 4].copy_from_slice(&c.to_le_bytes());
+            }
+            count += 1;
+            if let Err(e) = w.write_all(&record) {
+                failed = Some(e);
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e);
         }
+        let n = u32::try_from(count).map_err(|_| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "{count} triangles exceed the binary STL limit of {}",
+                    u32::MAX
+                ),
+            )
+        })?;
+        let end = w.stream_position()?;
+        w.seek(SeekFrom::Start(start + 80))?;
+        w.write_all(&n.to_le_bytes())?;
+        w.seek(SeekFrom::Start(end))?;
         Ok(())
     }
 
