@@ -25,7 +25,8 @@ pub const HEAP_MMAP_THRESHOLD: usize = 1 << 20;
 /// by doubling) and builds figures and ILC updates on threads keeps those blocks in the heap and the arenas after
 /// they are freed. Here blocks of [`HEAP_MMAP_THRESHOLD`] and more are always mapped (freed, they are unmapped;
 /// grown, `mremap` moves no bytes) and every thread shares one arena. Only memory changes, no result: a
-/// 2.6 M-step workflow's optimiser peaked at 60 MB instead of 83 MB (BENCHMARKS.md, "The allocator's retention").
+/// 2.6 M-step workflow's optimiser peaked at 63 MB instead of 83 MB, the 10-minute program's at 1.25 GB
+/// (BENCHMARKS.md, "The allocator's retention").
 pub fn bound_heap_retention() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
