@@ -171,7 +171,18 @@ pub fn point_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f
 /// point on the segment (the controller's linear move interpolates the orientation along the position).
 /// Iterative (explicit stack): O(n log n) on typical paths.
 pub fn decimate(poses: &[Isometry3<f64>], tol_m: f64, tol_rad: f64, keep: &[usize]) -> Vec<usize> {
-    let n = poses.len();
+    decimate_by(poses.len(), |i| &poses[i], tol_m, tol_rad, keep)
+}
+
+/// [`decimate`] of the `n` poses `pose(0)`, …, `pose(n − 1)`, wherever they are held (the export's steps: no
+/// copy of a long program's poses).
+pub fn decimate_by<'a>(
+    n: usize,
+    pose: impl Fn(usize) -> &'a Isometry3<f64>,
+    tol_m: f64,
+    tol_rad: f64,
+    keep: &[usize],
+) -> Vec<usize> {
     if n <= 2 {
         return (0..n).collect();
     }
@@ -190,10 +201,11 @@ pub fn decimate(poses: &[Isometry3<f64>], tol_m: f64, tol_rad: f64, keep: &[usiz
         if b <= a + 1 {
             continue;
         }
-        let (pa, pb) = (poses[a].translation.vector, poses[b].translation.vector);
-        let (ra, rb) = (poses[a].rotation, poses[b].rotation);
+        let (pa, pb) = (pose(a).translation.vector, pose(b).translation.vector);
+        let (ra, rb) = (pose(a).rotation, pose(b).rotation);
         let mut worst = (1.0, 0usize);
-        for (i, p) in poses.iter().enumerate().take(b).skip(a + 1) {
+        for i in a + 1..b {
+            let p = pose(i);
             let (d, u) = point_segment(&p.translation.vector, &pa, &pb);
             let r = ra.slerp(&rb, u);
             let ang = r.angle_to(&p.rotation);
@@ -339,11 +351,16 @@ pub fn val3_program(
     q: &[[f64; NUM_JOINTS]],
     set: &Val3Settings,
 ) -> Result<Val3Program, ConfigChange> {
-    let poses: Vec<Isometry3<f64>> = steps.iter().map(|s| s.pose).collect();
     let changes: Vec<usize> = (1..steps.len())
         .filter(|&i| steps[i].machine != steps[i - 1].machine)
         .collect();
-    let kept = decimate(&poses, 0.5 * set.tolerance, set.angle_tolerance, &changes);
+    let kept = decimate_by(
+        steps.len(),
+        |i| &steps[i].pose,
+        0.5 * set.tolerance,
+        set.angle_tolerance,
+        &changes,
+    );
     let configs: Vec<Config> = kept.iter().map(|&i| configuration(kin, &q[i])).collect();
     for (k, w) in configs.windows(2).enumerate() {
         if w[0] != w[1] {
@@ -354,7 +371,7 @@ pub fn val3_program(
             });
         }
     }
-    let points: Vec<Vector3<f64>> = poses.iter().map(|p| p.translation.vector).collect();
+    let points: Vec<Vector3<f64>> = steps.iter().map(|s| s.pose.translation.vector).collect();
     let deviation = polyline_deviation(&points, &kept);
     // Speed of the move into kept[k] (k ≥ 1): the largest feed over its steps, in 0.1 mm/s, at least 0.1.
     let tvel: Vec<u64> = kept

@@ -106,7 +106,9 @@ pub fn run(a: &ExportArgs) -> i32 {
     }
     let kin = kinematics_from_job(&job);
     let poses: Vec<_> = steps.iter().map(|s| s.pose).collect();
-    let q = match follow_ik(&kin, &poses, &job.reference_configuration()) {
+    let q = follow_ik(&kin, &poses, &job.reference_configuration());
+    drop(poses);
+    let q = match q {
         Ok(q) => q,
         Err((i, e)) => {
             return bad(format!(

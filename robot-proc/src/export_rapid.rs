@@ -20,7 +20,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, SymmetricEigen, UnitQuaternion, Vector3};
 
-use crate::export::{configuration, decimate, polyline_deviation, Config, ExportStep};
+use crate::export::{configuration, decimate_by, polyline_deviation, Config, ExportStep};
 use crate::kinematics::{Kinematics, NUM_JOINTS};
 
 /// Share of the path tolerance kept for RAPID's single-precision coordinates (m): |x| < 4 m is stored to
@@ -185,12 +185,17 @@ pub fn rapid_program(
     q: &[[f64; NUM_JOINTS]],
     set: &RapidSettings,
 ) -> Result<RapidProgram, BranchChange> {
-    let poses: Vec<Isometry3<f64>> = steps.iter().map(|s| s.pose).collect();
     let changes: Vec<usize> = (1..steps.len())
         .filter(|&i| steps[i].machine != steps[i - 1].machine)
         .collect();
     let dp = (0.5 * set.tolerance - F32_MARGIN).max(0.25 * set.tolerance);
-    let kept = decimate(&poses, dp, set.angle_tolerance, &changes);
+    let kept = decimate_by(
+        steps.len(),
+        |i| &steps[i].pose,
+        dp,
+        set.angle_tolerance,
+        &changes,
+    );
     let confs: Vec<ConfData> = kept.iter().map(|&i| confdata(kin, &q[i])).collect();
     for (k, w) in confs.windows(2).enumerate() {
         if w[0].cfx != w[1].cfx {
@@ -202,24 +207,23 @@ pub fn rapid_program(
         }
     }
     // The polyline through the points as the controller stores them (mm rounded to 0.1 µm, then to f32).
-    let written: Vec<Vector3<f64>> = poses
+    let written = |i: usize| -> Vector3<f64> {
+        steps[i]
+            .pose
+            .translation
+            .vector
+            .map(|x| as_num((x * 1e7).round() / 1e4) * 1e-3)
+    };
+    let mut rounded = steps
         .iter()
-        .map(|p| {
-            p.translation
-                .vector
-                .map(|x| as_num((x * 1e7).round() / 1e4) * 1e-3)
-        })
-        .collect();
-    let mut rounded = poses
-        .iter()
-        .map(|p| p.translation.vector)
+        .map(|s| s.pose.translation.vector)
         .collect::<Vec<_>>();
     for &i in &kept {
-        rounded[i] = written[i];
+        rounded[i] = written(i);
     }
     let deviation = polyline_deviation(&rounded, &kept).max(
         kept.iter()
-            .map(|&i| (written[i] - poses[i].translation.vector).norm())
+            .map(|&i| (written(i) - steps[i].pose.translation.vector).norm())
             .fold(0.0, f64::max),
     );
     let feeds: Vec<u64> = kept
@@ -286,7 +290,7 @@ pub fn rapid_program(
         let c = confs[k];
         t.push_str(&format!(
             "  CONST robtarget pPoint{k} := [{}, [{}, {}, {}, {}], {NO_EAX}]; ! t = {} s, setpoint line {}\n",
-            pose_parts(&poses[i]),
+            pose_parts(&steps[i].pose),
             c.cf1,
             c.cf4,
             c.cf6,
