@@ -174,6 +174,23 @@ pub fn decimate(poses: &[Isometry3<f64>], tol_m: f64, tol_rad: f64, keep: &[usiz
     decimate_by(poses.len(), |i| &poses[i], tol_m, tol_rad, keep)
 }
 
+/// [`decimate`] of the export's steps' poses, read where they are (no copy of a long program's poses).
+pub fn decimate_steps(
+    steps: &[ExportStep],
+    tol_m: f64,
+    tol_rad: f64,
+    keep: &[usize],
+) -> Vec<usize> {
+    decimate_by(steps.len(), |i| &steps[i].pose, tol_m, tol_rad, keep)
+}
+
+/// The indices of the steps whose machine state (tool, spindle) differs from the step before, ascending.
+pub fn machine_changes(steps: &[ExportStep]) -> Vec<usize> {
+    (1..steps.len())
+        .filter(|&i| steps[i].machine != steps[i - 1].machine)
+        .collect()
+}
+
 /// [`decimate`] of the `n` poses `pose(0)`, …, `pose(n − 1)`, wherever they are held (the export's steps: no
 /// copy of a long program's poses).
 pub fn decimate_by<'a>(
@@ -351,16 +368,8 @@ pub fn val3_program(
     q: &[[f64; NUM_JOINTS]],
     set: &Val3Settings,
 ) -> Result<Val3Program, ConfigChange> {
-    let changes: Vec<usize> = (1..steps.len())
-        .filter(|&i| steps[i].machine != steps[i - 1].machine)
-        .collect();
-    let kept = decimate_by(
-        steps.len(),
-        |i| &steps[i].pose,
-        0.5 * set.tolerance,
-        set.angle_tolerance,
-        &changes,
-    );
+    let changes = machine_changes(steps);
+    let kept = decimate_steps(steps, 0.5 * set.tolerance, set.angle_tolerance, &changes);
     let configs: Vec<Config> = kept.iter().map(|&i| configuration(kin, &q[i])).collect();
     for (k, w) in configs.windows(2).enumerate() {
         if w[0] != w[1] {

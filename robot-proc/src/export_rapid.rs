@@ -20,7 +20,9 @@
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, SymmetricEigen, UnitQuaternion, Vector3};
 
-use crate::export::{configuration, decimate_by, polyline_deviation, Config, ExportStep};
+use crate::export::{
+    configuration, decimate_steps, machine_changes, polyline_deviation, Config, ExportStep,
+};
 use crate::kinematics::{Kinematics, NUM_JOINTS};
 
 /// Share of the path tolerance kept for RAPID's single-precision coordinates (m): |x| < 4 m is stored to
@@ -185,17 +187,9 @@ pub fn rapid_program(
     q: &[[f64; NUM_JOINTS]],
     set: &RapidSettings,
 ) -> Result<RapidProgram, BranchChange> {
-    let changes: Vec<usize> = (1..steps.len())
-        .filter(|&i| steps[i].machine != steps[i - 1].machine)
-        .collect();
+    let changes = machine_changes(steps);
     let dp = (0.5 * set.tolerance - F32_MARGIN).max(0.25 * set.tolerance);
-    let kept = decimate_by(
-        steps.len(),
-        |i| &steps[i].pose,
-        dp,
-        set.angle_tolerance,
-        &changes,
-    );
+    let kept = decimate_steps(steps, dp, set.angle_tolerance, &changes);
     let confs: Vec<ConfData> = kept.iter().map(|&i| confdata(kin, &q[i])).collect();
     for (k, w) in confs.windows(2).enumerate() {
         if w[0].cfx != w[1].cfx {

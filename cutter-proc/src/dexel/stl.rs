@@ -184,6 +184,31 @@ fn without_checkerboards(mut cols: Vec<Vec<[f32; 2]>>, nx: usize, ny: usize) -> 
     }
 }
 
+/// The triangles of a side face between its vertical lines L and R, from the z breaks `lz` and `rz` on each
+/// (ascending, from the face's bottom to its top): a zipper that always climbs the chain whose next break is
+/// lower (R on a tie), each triangle (L at p, R at q, the next break of the chain climbed).
+fn zipper(
+    nf: [f32; 3],
+    (l, lz): (Line, &[f32]),
+    (r, rz): (Line, &[f32]),
+    corner: &impl Fn(usize, usize, f32) -> [f32; 3],
+    emit: &mut impl FnMut(Triangle),
+) {
+    let (mut p, mut q) = (0, 0);
+    while p + 1 < lz.len() || q + 1 < rz.len() {
+        let up_right = p + 1 >= lz.len() || (q + 1 < rz.len() && rz[q + 1] <= lz[p + 1]);
+        let (vl, vr) = (corner(l.0, l.1, lz[p]), corner(r.0, r.1, rz[q]));
+        let next = if up_right {
+            q += 1;
+            corner(r.0, r.1, rz[q])
+        } else {
+            p += 1;
+            corner(l.0, l.1, lz[p])
+        };
+        emit([nf, vl, vr, next]);
+    }
+}
+
 impl TriDexel {
     /// The closed, manifold staircase surface of the z-dexels (counter-clockwise seen from outside), in
     /// `frame` (module doc).
@@ -309,30 +334,7 @@ impl TriDexel {
                         };
                         chain(l, &mut lz);
                         chain(r, &mut rz);
-                        let nf = frame.normal(n);
-                        let (mut p, mut q) = (0, 0);
-                        // Zipper between the two chains, from z = a up to z = b.
-                        while p + 1 < lz.len() || q + 1 < rz.len() {
-                            let up_right =
-                                p + 1 >= lz.len() || (q + 1 < rz.len() && rz[q + 1] <= lz[p + 1]);
-                            if up_right {
-                                emit([
-                                    nf,
-                                    corner(l.0, l.1, lz[p]),
-                                    corner(r.0, r.1, rz[q]),
-                                    corner(r.0, r.1, rz[q + 1]),
-                                ]);
-                                q += 1;
-                            } else {
-                                emit([
-                                    nf,
-                                    corner(l.0, l.1, lz[p]),
-                                    corner(r.0, r.1, rz[q]),
-                                    corner(l.0, l.1, lz[p + 1]),
-                                ]);
-                                p += 1;
-                            }
-                        }
+                        zipper(frame.normal(n), (l, &lz), (r, &rz), &corner, &mut emit);
                     }
                 }
             }
