@@ -13,6 +13,7 @@
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 use crate::error::RobotError;
+pub use crate::export_stream::{feed_level, Decimation, KeptPoint, WINDOW_STEPS};
 use crate::kinematics::{Kinematics, NUM_JOINTS};
 
 /// Shoulder configuration (Stäubli `shoulder`): wrist centre in front of axis 1 (`righty`) or behind (`lefty`).
@@ -174,23 +175,6 @@ pub fn decimate(poses: &[Isometry3<f64>], tol_m: f64, tol_rad: f64, keep: &[usiz
     decimate_by(poses.len(), |i| &poses[i], tol_m, tol_rad, keep)
 }
 
-/// [`decimate`] of the export's steps' poses, read where they are (no copy of a long program's poses).
-pub fn decimate_steps(
-    steps: &[ExportStep],
-    tol_m: f64,
-    tol_rad: f64,
-    keep: &[usize],
-) -> Vec<usize> {
-    decimate_by(steps.len(), |i| &steps[i].pose, tol_m, tol_rad, keep)
-}
-
-/// The indices of the steps whose machine state (tool, spindle) differs from the step before, ascending.
-pub fn machine_changes(steps: &[ExportStep]) -> Vec<usize> {
-    (1..steps.len())
-        .filter(|&i| steps[i].machine != steps[i - 1].machine)
-        .collect()
-}
-
 /// [`decimate`] of the `n` poses `pose(0)`, …, `pose(n − 1)`, wherever they are held (the export's steps: no
 /// copy of a long program's poses).
 pub fn decimate_by<'a>(
@@ -303,10 +287,25 @@ pub fn write_joint_csv(
     steps: &[ExportStep],
     q: &[[f64; NUM_JOINTS]],
 ) -> std::io::Result<()> {
+    write_joint_header(w)?;
+    write_joint_rows(w, kin, steps, q)
+}
+
+/// The header line of [`joint_csv`].
+pub fn write_joint_header(w: &mut impl std::io::Write) -> std::io::Result<()> {
     writeln!(
         w,
         "time_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,shoulder,elbow,wrist"
-    )?;
+    )
+}
+
+/// The rows of [`joint_csv`] of `steps` with their joint solutions `q`.
+pub fn write_joint_rows(
+    w: &mut impl std::io::Write,
+    kin: &Kinematics,
+    steps: &[ExportStep],
+    q: &[[f64; NUM_JOINTS]],
+) -> std::io::Result<()> {
     let mut s = String::with_capacity(256);
     for (st, q) in steps.iter().zip(q) {
         s.clear();
@@ -357,42 +356,47 @@ pub struct ConfigChange {
     pub to: Config,
 }
 
-/// The VAL3 program of `steps` with joint solutions `q` (from [`follow_ik`]): the decimated points in the job's
-/// world frame `fJob` (its placement in the robot's world frame = MDH frame 0), the tool `tTool` (flange →
-/// TCP), one `mdesc` per distinct feed (tvel = the largest commanded feed of the move's steps, 0.1 mm/s up),
-/// `blend = cartesian`, and `start()`: a joint move to the first solution, then one `movel` per point.
-/// Machine-state changes are kept points, with a comment (the program does not command the spindle).
+/// The VAL3 program of `steps` with joint solutions `q` (from [`follow_ik`]), decimated as a whole: [`val3_text`]
+/// of one [`Decimation`] window.
 pub fn val3_program(
     kin: &Kinematics,
     steps: &[ExportStep],
     q: &[[f64; NUM_JOINTS]],
     set: &Val3Settings,
 ) -> Result<Val3Program, ConfigChange> {
-    let changes = machine_changes(steps);
-    let kept = decimate_steps(steps, 0.5 * set.tolerance, set.angle_tolerance, &changes);
-    let configs: Vec<Config> = kept.iter().map(|&i| configuration(kin, &q[i])).collect();
+    let mut d = val3_decimation(set);
+    d.push(0, steps, q);
+    val3_text(kin, &d, set)
+}
+
+/// The decimation of a VAL3 program: half the path tolerance, the orientation tolerance ([`Val3Settings`]).
+pub fn val3_decimation(set: &Val3Settings) -> Decimation {
+    Decimation::new(0.5 * set.tolerance, set.angle_tolerance, None)
+}
+
+/// The VAL3 program of the decimated steps `d` ([`val3_decimation`]): the points in the job's world frame
+/// `fJob` (its placement in the robot's world frame = MDH frame 0), the tool `tTool` (flange → TCP), one `mdesc`
+/// per distinct feed (tvel = the largest commanded feed of the move's steps, 0.1 mm/s up), `blend = cartesian`,
+/// and `start()`: a joint move to the first solution, then one `movel` per point. Machine-state changes are kept
+/// points, with a comment (the program does not command the spindle).
+pub fn val3_text(
+    kin: &Kinematics,
+    d: &Decimation,
+    set: &Val3Settings,
+) -> Result<Val3Program, ConfigChange> {
+    let pts = &d.kept;
+    let configs: Vec<Config> = pts.iter().map(|p| configuration(kin, &p.q)).collect();
     for (k, w) in configs.windows(2).enumerate() {
         if w[0] != w[1] {
             return Err(ConfigChange {
-                step: kept[k + 1],
+                step: pts[k + 1].index,
                 from: w[0],
                 to: w[1],
             });
         }
     }
-    let points: Vec<Vector3<f64>> = steps.iter().map(|s| s.pose.translation.vector).collect();
-    let deviation = polyline_deviation(&points, &kept);
-    // Speed of the move into kept[k] (k ≥ 1): the largest feed over its steps, in 0.1 mm/s, at least 0.1.
-    let tvel: Vec<u64> = kept
-        .windows(2)
-        .map(|w| {
-            let f = steps[w[0] + 1..=w[1]]
-                .iter()
-                .map(|s| s.feed)
-                .fold(0.0, f64::max);
-            ((f * 1e4 - 1e-6).ceil().max(1.0)) as u64
-        })
-        .collect();
+    // Speed of the move into point k (k ≥ 1): the largest feed over its steps, in 0.1 mm/s, at least 0.1.
+    let tvel: Vec<u64> = pts.iter().skip(1).map(|p| feed_level(p.feed_in)).collect();
     let mut levels: Vec<u64> = tvel.clone();
     levels.sort_unstable();
     levels.dedup();
@@ -407,12 +411,12 @@ pub fn val3_program(
     ));
     t.push_str(&format!(
         "// {} setpoints → {} points; path tolerance {:.3} µm ({:.3} µm decimation + {:.3} µm blending); largest distance of a setpoint to the polyline {:.3} µm\n",
-        steps.len(),
-        kept.len(),
+        d.steps,
+        pts.len(),
         set.tolerance * 1e6,
         0.5 * set.tolerance * 1e6,
         0.5 * set.tolerance * 1e6,
-        deviation * 1e6
+        d.deviation * 1e6
     ));
     t.push_str(
         "// Units mm, deg; trsf {x, y, z, rx, ry, rz} = Trans(x, y, z)·Rx(rx)·Ry(ry)·Rz(rz).\n",
@@ -436,27 +440,26 @@ pub fn val3_program(
             *l as f64 * 0.1
         ));
     }
-    let q0 = q[kept[0]].map(f64::to_degrees);
+    let q0 = pts[0].q.map(f64::to_degrees);
     t.push_str(&format!(
         "joint jStart = {{{:.9}, {:.9}, {:.9}, {:.9}, {:.9}, {:.9}}}\n",
         q0[0], q0[1], q0[2], q0[3], q0[4], q0[5]
     ));
-    for (k, &i) in kept.iter().enumerate() {
+    for (k, p) in pts.iter().enumerate() {
         t.push_str(&format!(
             "pointRx pPoint[{k}] = {} {{{}}}  // father fJob; t = {} s, setpoint line {}\n",
-            trsf(&steps[i].pose),
+            trsf(&p.step.pose),
             configs[k],
-            steps[i].t,
-            steps[i].line
+            p.step.t,
+            p.step.line
         ));
     }
     t.push_str("// ---- program start() ----\nbegin\n");
     t.push_str("  // joint move to the first point (the configuration of the IK), slow: clear the way first\n");
     t.push_str("  movej(jStart, tTool, mApproach)\n  waitEndMove()\n");
-    for k in 1..kept.len() {
-        let i = kept[k];
-        if changes.binary_search(&i).is_ok() {
-            let (tl, sp, w) = steps[i].machine;
+    for (k, p) in pts.iter().enumerate().skip(1) {
+        if p.change {
+            let (tl, sp, w) = p.step.machine;
             t.push_str(&format!(
                 "  waitEndMove()\n  // machine state changes here: tool T{tl}, spindle code {sp}, {:.1} rpm (not commanded by this program)\n",
                 w * 60.0 / std::f64::consts::TAU
@@ -468,8 +471,8 @@ pub fn val3_program(
     t.push_str("  waitEndMove()\nend\n");
     Ok(Val3Program {
         text: t,
-        kept,
-        deviation,
+        kept: pts.iter().map(|p| p.index).collect(),
+        deviation: d.deviation,
     })
 }
 

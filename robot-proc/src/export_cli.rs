@@ -16,11 +16,13 @@ use ipc_types::csv::setpoint_rows;
 use ipc_types::exit_code;
 use job::{pose_from_wire, Job};
 use robot_proc::export::{
-    follow_ik, val3_program, write_joint_csv, Config, ExportStep, Val3Settings,
+    val3_decimation, val3_text, write_joint_header, write_joint_rows, Config, Decimation,
+    ExportStep, Val3Settings,
 };
-use robot_proc::export_rapid::{rapid_program, RapidSettings, ToolLoad};
+use robot_proc::export_rapid::{rapid_decimation, rapid_text, RapidSettings, ToolLoad};
 use robot_proc::flexible::model::TX200_TOML;
 use robot_proc::flexible::params::parse_model_file;
+use robot_proc::kinematics::NUM_JOINTS;
 use robot_proc::setup::kinematics_from_job;
 
 /// Robot languages `robot-proc export` writes.
@@ -56,6 +58,10 @@ pub struct ExportArgs {
     /// Robot program(s) to write beside joints.csv: val3 (corrected.val3), rapid (corrected.mod) or all.
     #[arg(long, value_enum, default_value_t = Language::All)]
     pub language: Language,
+    /// Setpoints held at once (≥ 2): the programs are decimated window by window, each window's last setpoint
+    /// a point of the programs; a program of at most this many setpoints is decimated as a whole.
+    #[arg(long, default_value_t = robot_proc::export::WINDOW_STEPS)]
+    pub window_steps: usize,
 }
 
 fn bad(msg: impl std::fmt::Display) -> i32 {
@@ -73,6 +79,12 @@ pub fn run(a: &ExportArgs) -> i32 {
             return bad(format!("{name} = {v} is invalid: a positive number"));
         }
     }
+    if a.window_steps < 2 {
+        return bad(format!(
+            "--window-steps = {} is invalid: a whole number ≥ 2",
+            a.window_steps
+        ));
+    }
     let (job, _src) = match Job::load(&a.job) {
         Ok(j) => j,
         Err(e) => return bad(e),
@@ -87,38 +99,7 @@ pub fn run(a: &ExportArgs) -> i32 {
         Ok(r) => r,
         Err(e) => return bad(e),
     };
-    let mut steps: Vec<ExportStep> = Vec::new();
-    for r in rows {
-        let (line, s) = match r {
-            Ok(x) => x,
-            Err(e) => return bad(e),
-        };
-        steps.push(ExportStep {
-            t: s.header.time,
-            pose: pose_from_wire(&s.position, &s.orientation),
-            feed: s.feed,
-            machine: (s.machine.tool, s.machine.spindle, s.machine.spindle_speed),
-            line,
-        });
-    }
-    if steps.is_empty() {
-        return bad(format!("{file}:2: no setpoint"));
-    }
     let kin = kinematics_from_job(&job);
-    let poses: Vec<_> = steps.iter().map(|s| s.pose).collect();
-    let q = follow_ik(&kin, &poses, &job.reference_configuration());
-    drop(poses);
-    let q = match q {
-        Ok(q) => q,
-        Err((i, e)) => {
-            return bad(format!(
-                "{file}:{}: setpoint at t = {} s is not reached following the path from the job's robot.reference_configuration_deg ({}): {e}",
-                steps[i].line,
-                steps[i].t,
-                a.job.display()
-            ))
-        }
-    };
     let set = Val3Settings {
         tolerance: a.tolerance_um * 1e-6,
         angle_tolerance: a.angle_tolerance_deg.to_radians(),
@@ -131,19 +112,86 @@ pub fn run(a: &ExportArgs) -> i32 {
         ),
         ..Val3Settings::default()
     };
-    let changes = |lang: &str, step: usize, from: Config, to: Config| {
-        bad(format!(
-            "{file}:{}: the robot's configuration changes from {{{from}}} to {{{to}}} along the path (a {lang} linear move cannot change it): choose robot.reference_configuration_deg in {} or the placement so that it does not",
-            steps[step].line,
+    let rset = if a.language == Language::Val3 {
+        None
+    } else {
+        match parse_model_file(TX200_TOML, "models/tx200.toml") {
+            Ok(m) => Some(RapidSettings {
+                tolerance: set.tolerance,
+                angle_tolerance: set.angle_tolerance,
+                approach_speed: 0.05,
+                load: ToolLoad {
+                    mass: m.payload.mass_kg,
+                    com: m.payload.com_mm.map(|x| x * 1e-3),
+                    inertia: m.payload.inertia_kg_m2,
+                },
+                source: set.source.clone(),
+            }),
+            Err(e) => {
+                eprintln!("robot-proc: error: {e}");
+                return exit_code::RUN_FAILED;
+            }
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(&a.out) {
+        eprintln!("robot-proc: error: cannot create {}: {e}", a.out.display());
+        return exit_code::RUN_FAILED;
+    }
+    // joints.csv is written as the windows go, under a temporary name: a failed export leaves no robot file.
+    let joints = a.out.join("joints.csv");
+    let partial = a.out.join("joints.csv.partial");
+    let mut val3 = (a.language != Language::Rapid).then(|| val3_decimation(&set));
+    let mut rapid = rset.as_ref().map(rapid_decimation);
+    let streamed = stream(
+        &kin,
+        rows,
+        &partial,
+        a.window_steps,
+        &job.reference_configuration(),
+        |first, steps, q| {
+            for d in val3.iter_mut().chain(rapid.iter_mut()) {
+                d.push(first, steps, q);
+            }
+        },
+    );
+    let fail = |code: i32| {
+        let _ = std::fs::remove_file(&partial);
+        code
+    };
+    match streamed {
+        Ok(0) => return fail(bad(format!("{file}:2: no setpoint"))),
+        Ok(_) => {}
+        Err(Failure::Input(msg)) => return fail(bad(msg)),
+        Err(Failure::Unreached { line, t, err }) => {
+            return fail(bad(format!(
+                "{file}:{line}: setpoint at t = {t} s is not reached following the path from the job's robot.reference_configuration_deg ({}): {err}",
+                a.job.display()
+            )))
+        }
+        Err(Failure::Write(e)) => {
+            eprintln!("robot-proc: error: cannot write {}: {e}", partial.display());
+            return fail(exit_code::RUN_FAILED);
+        }
+    }
+    let changes = |lang: &str, line: usize, from: Config, to: Config| {
+        fail(bad(format!(
+            "{file}:{line}: the robot's configuration changes from {{{from}}} to {{{to}}} along the path (a {lang} linear move cannot change it): choose robot.reference_configuration_deg in {} or the placement so that it does not",
             a.job.display()
-        ))
+        )))
+    };
+    let line_of = |d: &Decimation, step: usize| {
+        d.kept
+            .iter()
+            .find(|p| p.index == step)
+            .map_or(step + 2, |p| p.step.line)
     };
     let mut files = Vec::new();
     let mut said = Vec::new();
-    if a.language != Language::Rapid {
-        let prog = match val3_program(&kin, &steps, &q, &set) {
+    let mut steps = 0;
+    if let Some(d) = &val3 {
+        let prog = match val3_text(&kin, d, &set) {
             Ok(p) => p,
-            Err(c) => return changes("VAL3", c.step, c.from, c.to),
+            Err(c) => return changes("VAL3", line_of(d, c.step), c.from, c.to),
         };
         said.push(format!(
             "{} VAL3 points (largest distance to the polyline {:.3} µm)",
@@ -151,29 +199,12 @@ pub fn run(a: &ExportArgs) -> i32 {
             prog.deviation * 1e6
         ));
         files.push(("corrected.val3", prog.text));
+        steps = d.steps;
     }
-    if a.language != Language::Val3 {
-        let load = match parse_model_file(TX200_TOML, "models/tx200.toml") {
-            Ok(m) => ToolLoad {
-                mass: m.payload.mass_kg,
-                com: m.payload.com_mm.map(|x| x * 1e-3),
-                inertia: m.payload.inertia_kg_m2,
-            },
-            Err(e) => {
-                eprintln!("robot-proc: error: {e}");
-                return exit_code::RUN_FAILED;
-            }
-        };
-        let rset = RapidSettings {
-            tolerance: set.tolerance,
-            angle_tolerance: set.angle_tolerance,
-            approach_speed: 0.05,
-            load,
-            source: set.source.clone(),
-        };
-        let prog = match rapid_program(&kin, &steps, &q, &rset) {
+    if let (Some(d), Some(rset)) = (&rapid, &rset) {
+        let prog = match rapid_text(&kin, d, rset) {
             Ok(p) => p,
-            Err(c) => return changes("RAPID", c.step, c.from, c.to),
+            Err(c) => return changes("RAPID", line_of(d, c.step), c.from, c.to),
         };
         said.push(format!(
             "{} RAPID points (largest distance to the polyline {:.3} µm)",
@@ -181,35 +212,108 @@ pub fn run(a: &ExportArgs) -> i32 {
             prog.deviation * 1e6
         ));
         files.push(("corrected.mod", prog.text));
-    }
-    if let Err(e) = std::fs::create_dir_all(&a.out) {
-        eprintln!("robot-proc: error: cannot create {}: {e}", a.out.display());
-        return exit_code::RUN_FAILED;
-    }
-    let p = a.out.join("joints.csv");
-    let written = std::fs::File::create(&p).and_then(|f| {
-        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
-        write_joint_csv(&mut w, &kin, &steps, &q)?;
-        std::io::Write::flush(&mut w)
-    });
-    if let Err(e) = written {
-        eprintln!("robot-proc: error: cannot write {}: {e}", p.display());
-        return exit_code::RUN_FAILED;
+        steps = d.steps;
     }
     for (name, body) in files {
         let p = a.out.join(name);
         if let Err(e) = std::fs::write(&p, body) {
             eprintln!("robot-proc: error: cannot write {}: {e}", p.display());
-            return exit_code::RUN_FAILED;
+            return fail(exit_code::RUN_FAILED);
         }
     }
+    if let Err(e) = std::fs::rename(&partial, &joints) {
+        eprintln!("robot-proc: error: cannot write {}: {e}", joints.display());
+        return fail(exit_code::RUN_FAILED);
+    }
     eprintln!(
-        "robot-proc export: {} setpoints → {}, {}",
-        steps.len(),
+        "robot-proc export: {steps} setpoints → {}, {}",
         said.join(", "),
         a.out.display()
     );
     exit_code::OK
+}
+
+/// Why [`stream`] stopped.
+enum Failure {
+    /// A setpoint row that does not read (located).
+    Input(String),
+    /// A setpoint the IK does not reach from the one before.
+    Unreached {
+        line: usize,
+        t: f64,
+        err: robot_proc::error::RobotError,
+    },
+    /// joints.csv cannot be written.
+    Write(std::io::Error),
+}
+
+/// Read the setpoints `rows` in windows of at most `window` steps (consecutive windows sharing one step), solve
+/// each window's IK continuing from the window before (the first from `q_ref`), write its rows of joints.csv to
+/// `path`, and hand it to `each(first, steps, q)` (`steps[0]` is program step `first`). Holds one window.
+/// Returns the number of setpoints.
+fn stream(
+    kin: &robot_proc::kinematics::Kinematics,
+    rows: impl Iterator<Item = Result<(usize, ipc_types::messages::Setpoint), ipc_types::csv::CsvError>>,
+    path: &std::path::Path,
+    window: usize,
+    q_ref: &[f64; NUM_JOINTS],
+    mut each: impl FnMut(usize, &[ExportStep], &[[f64; NUM_JOINTS]]),
+) -> Result<usize, Failure> {
+    let f = std::fs::File::create(path).map_err(Failure::Write)?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+    write_joint_header(&mut w).map_err(Failure::Write)?;
+    let window = window.max(2);
+    let mut steps: Vec<ExportStep> = Vec::with_capacity(window);
+    let mut q: Vec<[f64; NUM_JOINTS]> = Vec::with_capacity(window);
+    let (mut first, mut total, mut last) = (0, 0, *q_ref);
+    let mut flush = |steps: &mut Vec<ExportStep>,
+                     q: &mut Vec<[f64; NUM_JOINTS]>,
+                     first: &mut usize,
+                     end: bool|
+     -> Result<(), Failure> {
+        let solved = q.len();
+        for s in &steps[solved..] {
+            last = kin
+                .ik_nearest(&s.pose, &last)
+                .map_err(|err| Failure::Unreached {
+                    line: s.line,
+                    t: s.t,
+                    err,
+                })?;
+            q.push(last);
+        }
+        write_joint_rows(&mut w, kin, &steps[solved..], &q[solved..]).map_err(Failure::Write)?;
+        if steps.len() > 1 || (*first == 0 && !steps.is_empty()) {
+            each(*first, steps, q);
+        }
+        if !end {
+            // The window's last step is the next window's first.
+            let n = steps.len() - 1;
+            steps.drain(..n);
+            q.drain(..n);
+            *first += n;
+        }
+        Ok(())
+    };
+    for r in rows {
+        let (line, s) = r.map_err(|e| Failure::Input(e.to_string()))?;
+        steps.push(ExportStep {
+            t: s.header.time,
+            pose: pose_from_wire(&s.position, &s.orientation),
+            feed: s.feed,
+            machine: (s.machine.tool, s.machine.spindle, s.machine.spindle_speed),
+            line,
+        });
+        total += 1;
+        if steps.len() == window {
+            flush(&mut steps, &mut q, &mut first, false)?;
+        }
+    }
+    if total > 0 {
+        flush(&mut steps, &mut q, &mut first, true)?;
+    }
+    std::io::Write::flush(&mut w).map_err(Failure::Write)?;
+    Ok(total)
 }
 
 /// The file name of a path (the path itself when it has none).

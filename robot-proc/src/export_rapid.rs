@@ -20,9 +20,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, SymmetricEigen, UnitQuaternion, Vector3};
 
-use crate::export::{
-    configuration, decimate_steps, machine_changes, polyline_deviation, Config, ExportStep,
-};
+use crate::export::{configuration, feed_level, Config, Decimation, ExportStep};
 use crate::kinematics::{Kinematics, NUM_JOINTS};
 
 /// Share of the path tolerance kept for RAPID's single-precision coordinates (m): |x| < 4 m is stored to
@@ -187,49 +185,41 @@ pub fn rapid_program(
     q: &[[f64; NUM_JOINTS]],
     set: &RapidSettings,
 ) -> Result<RapidProgram, BranchChange> {
-    let changes = machine_changes(steps);
+    let mut d = rapid_decimation(set);
+    d.push(0, steps, q);
+    rapid_text(kin, &d, set)
+}
+
+/// A position as the controller stores it: mm rounded to 0.1 µm, then to single precision (m).
+fn written(p: &Vector3<f64>) -> Vector3<f64> {
+    p.map(|x| as_num((x * 1e7).round() / 1e4) * 1e-3)
+}
+
+/// The decimation of a RAPID module: half the path tolerance less [`F32_MARGIN`] (at least a quarter of it),
+/// the orientation tolerance, the deviation measured to the points as written ([`RapidSettings`]).
+pub fn rapid_decimation(set: &RapidSettings) -> Decimation {
     let dp = (0.5 * set.tolerance - F32_MARGIN).max(0.25 * set.tolerance);
-    let kept = decimate_steps(steps, dp, set.angle_tolerance, &changes);
-    let confs: Vec<ConfData> = kept.iter().map(|&i| confdata(kin, &q[i])).collect();
+    Decimation::new(dp, set.angle_tolerance, Some(written))
+}
+
+/// The RAPID module of the decimated steps `d` ([`rapid_decimation`]), as [`rapid_program`] describes it.
+pub fn rapid_text(
+    kin: &Kinematics,
+    d: &Decimation,
+    set: &RapidSettings,
+) -> Result<RapidProgram, BranchChange> {
+    let pts = &d.kept;
+    let confs: Vec<ConfData> = pts.iter().map(|p| confdata(kin, &p.q)).collect();
     for (k, w) in confs.windows(2).enumerate() {
         if w[0].cfx != w[1].cfx {
             return Err(BranchChange {
-                step: kept[k + 1],
-                from: configuration(kin, &q[kept[k]]),
-                to: configuration(kin, &q[kept[k + 1]]),
+                step: pts[k + 1].index,
+                from: configuration(kin, &pts[k].q),
+                to: configuration(kin, &pts[k + 1].q),
             });
         }
     }
-    // The polyline through the points as the controller stores them (mm rounded to 0.1 µm, then to f32).
-    let written = |i: usize| -> Vector3<f64> {
-        steps[i]
-            .pose
-            .translation
-            .vector
-            .map(|x| as_num((x * 1e7).round() / 1e4) * 1e-3)
-    };
-    let mut rounded = steps
-        .iter()
-        .map(|s| s.pose.translation.vector)
-        .collect::<Vec<_>>();
-    for &i in &kept {
-        rounded[i] = written(i);
-    }
-    let deviation = polyline_deviation(&rounded, &kept).max(
-        kept.iter()
-            .map(|&i| (written(i) - steps[i].pose.translation.vector).norm())
-            .fold(0.0, f64::max),
-    );
-    let feeds: Vec<u64> = kept
-        .windows(2)
-        .map(|w| {
-            let f = steps[w[0] + 1..=w[1]]
-                .iter()
-                .map(|s| s.feed)
-                .fold(0.0, f64::max);
-            ((f * 1e4 - 1e-6).ceil().max(1.0)) as u64
-        })
-        .collect();
+    let feeds: Vec<u64> = pts.iter().skip(1).map(|p| feed_level(p.feed_in)).collect();
     let mut levels = feeds.clone();
     levels.sort_unstable();
     levels.dedup();
@@ -244,12 +234,12 @@ pub fn rapid_program(
     ));
     t.push_str(&format!(
         "  ! {} setpoints -> {} points; path tolerance {:.3} um ({:.3} um decimation incl. single-precision num, {:.3} um corner zones); largest distance of a setpoint to the polyline {:.3} um\n",
-        steps.len(),
-        kept.len(),
+        d.steps,
+        pts.len(),
         set.tolerance * 1e6,
         0.5 * set.tolerance * 1e6,
         0.5 * set.tolerance * 1e6,
-        deviation * 1e6
+        d.deviation * 1e6
     ));
     t.push_str("  ! Units mm, deg, mm/s; quaternions [q1, q2, q3, q4] = [w, x, y, z]; confdata [cf1, cf4, cf6, cfx]\n");
     t.push_str(&format!(
@@ -275,35 +265,32 @@ pub fn rapid_program(
     t.push_str(&format!(
         "  CONST zonedata zPath := [FALSE, {zone_mm:.4}, {zone_mm:.4}, {zone_mm:.4}, {zone_deg:.4}, {zone_mm:.4}, {zone_deg:.4}];\n"
     ));
-    let q0 = q[kept[0]].map(f64::to_degrees);
+    let q0 = pts[0].q.map(f64::to_degrees);
     t.push_str(&format!(
         "  CONST jointtarget jStart := [[{:.6}, {:.6}, {:.6}, {:.6}, {:.6}, {:.6}], {NO_EAX}];\n",
         q0[0], q0[1], q0[2], q0[3], q0[4], q0[5]
     ));
-    for (k, &i) in kept.iter().enumerate() {
+    for (k, p) in pts.iter().enumerate() {
         let c = confs[k];
         t.push_str(&format!(
             "  CONST robtarget pPoint{k} := [{}, [{}, {}, {}, {}], {NO_EAX}]; ! t = {} s, setpoint line {}\n",
-            pose_parts(&steps[i].pose),
+            pose_parts(&p.step.pose),
             c.cf1,
             c.cf4,
             c.cf6,
             c.cfx,
-            steps[i].t,
-            steps[i].line
+            p.step.t,
+            p.step.line
         ));
     }
     t.push_str("\n  PROC main()\n    ConfL \\On;\n    SingArea \\Off;\n");
     t.push_str("    ! joint move to the first point (the configuration of the IK), slow: clear the way first\n");
     t.push_str("    MoveAbsJ jStart \\NoEOffs, vApproach, fine, tTool \\WObj:=wJob;\n");
-    for k in 1..kept.len() {
-        let i = kept[k];
+    for (k, p) in pts.iter().enumerate().skip(1) {
         // A stop at the last point and before a change of the machine state (as VAL3's waitEndMove()).
-        let stop = kept
-            .get(k + 1)
-            .is_none_or(|n| changes.binary_search(n).is_ok());
-        if changes.binary_search(&i).is_ok() {
-            let (tl, sp, w) = steps[i].machine;
+        let stop = pts.get(k + 1).is_none_or(|n| n.change);
+        if p.change {
+            let (tl, sp, w) = p.step.machine;
             t.push_str(&format!(
                 "    ! machine state changes at the next point: tool T{tl}, spindle code {sp}, {:.1} rpm (not commanded by this module)\n",
                 w * 60.0 / std::f64::consts::TAU
@@ -318,8 +305,8 @@ pub fn rapid_program(
     t.push_str("  ENDPROC\nENDMODULE\n");
     Ok(RapidProgram {
         text: t,
-        kept,
-        deviation,
+        kept: pts.iter().map(|p| p.index).collect(),
+        deviation: d.deviation,
     })
 }
 

@@ -16,6 +16,7 @@ pub mod checks;
 pub mod error;
 pub mod export;
 pub mod export_rapid;
+pub mod export_stream;
 pub mod flexible;
 pub mod gravity;
 pub mod identify;

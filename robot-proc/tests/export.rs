@@ -689,3 +689,80 @@ fn rapid_cfx_is_the_geometric_branch_of_every_ik_solution() {
     }
     assert_eq!(seen.len(), 8, "{seen:?}");
 }
+
+/// The programs decimated window by window (`--window-steps`): joints.csv the same bytes, every window's end a
+/// point, every setpoint still within the tolerance; a window as long as the program gives the same programs as
+/// the default; an error after the first window leaves no robot file.
+#[test]
+fn windowed_export_keeps_the_window_ends_within_tolerance() {
+    let dir = tmp("window");
+    let (sp, poses) = corrected_setpoints(&dir);
+    let n = poses.len();
+    let read = |d: &str, f: &str| std::fs::read(dir.join(d).join(f)).unwrap();
+    let o = export(&sp, &dir.join("whole"), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let whole = n.to_string();
+    let o = export(&sp, &dir.join("n"), &["--window-steps", &whole]);
+    assert!(o.status.success());
+    for f in ["joints.csv", "corrected.val3", "corrected.mod"] {
+        assert!(read("whole", f) == read("n", f), "{f}: window = {n} steps");
+    }
+    let o = export(&sp, &dir.join("w"), &["--window-steps", "3000"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(read("whole", "joints.csv") == read("w", "joints.csv"));
+    let whole_pts = read_val3(&String::from_utf8(read("whole", "corrected.val3")).unwrap()).points;
+    let v = read_val3(&String::from_utf8(read("w", "corrected.val3")).unwrap());
+    let kept: Vec<usize> = v.points.iter().map(|p| p.2 - 2).collect();
+    // Windows of 3000 steps share their ends: steps 0, 2999, 5998, … are points.
+    for end in (0..n).step_by(2999).chain(std::iter::once(n - 1)) {
+        assert!(kept.contains(&end), "window end {end} not a point");
+    }
+    assert!(kept.windows(2).all(|w| w[0] < w[1]));
+    assert!(kept.len() > whole_pts.len() && kept.len() <= whole_pts.len() + n.div_ceil(2999));
+    let pts: Vec<Vector3<f64>> = v
+        .points
+        .iter()
+        .map(|p| trsf_iso(&p.0).translation.vector)
+        .collect();
+    let mut worst: f64 = 0.0;
+    for (k, w) in kept.windows(2).enumerate() {
+        for pose in &poses[w[0]..=w[1]] {
+            worst = worst.max(point_segment(&pose.translation.vector, &pts[k], &pts[k + 1]).0);
+        }
+    }
+    assert!(worst <= 2.5e-6 + 1e-9, "decimation deviation {worst:e} m");
+    let r = read_rapid(&String::from_utf8(read("w", "corrected.mod")).unwrap());
+    assert_eq!(r.moves.len() + 1, r.lines.len());
+    for end in (0..n).step_by(2999).chain(std::iter::once(n - 1)) {
+        assert!(
+            r.lines.contains(&(end + 2)),
+            "RAPID: window end {end} not a point"
+        );
+    }
+
+    // A malformed row in the second window: located, exit 2, and neither joints.csv nor its partial file.
+    let text = std::fs::read_to_string(&sp).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    lines[4999] = lines[4999].replacen(',', ",x", 2);
+    let f = dir.join("malformed.csv");
+    std::fs::write(&f, lines.join("\n")).unwrap();
+    let o = export(&f, &dir.join("bad"), &["--window-steps", "3000"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("malformed.csv:5000"), "{e}");
+    for f in [
+        "joints.csv",
+        "joints.csv.partial",
+        "corrected.val3",
+        "corrected.mod",
+    ] {
+        assert!(
+            !dir.join("bad").join(f).exists(),
+            "{f} left by a failed export"
+        );
+    }
+    let o = export(&sp, &dir.join("one"), &["--window-steps", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--window-steps = 1"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
