@@ -54,7 +54,8 @@ pub fn push_f64(s: &mut String, v: f64) {
     }
     let mut buf = ryu::Buffer::new();
     let r = buf.format_finite(v);
-    let Some(at) = r.find('e') else {
+    // (The exponent is within its last 5 bytes: searched from the end; the mantissa is "d" or "d.ddd".)
+    let Some(at) = r.bytes().rposition(|c| c == b'e') else {
         // plain form: `Display` writes integers without ".0"
         s.push_str(r.strip_suffix(".0").unwrap_or(r));
         return;
@@ -66,20 +67,42 @@ pub fn push_f64(s: &mut String, v: f64) {
         mantissa = rest;
     }
     let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
-    let digits = || int.bytes().chain(frac.bytes()).map(char::from);
     let n = (int.len() + frac.len()) as i32;
     let point = int.len() as i32 + exp;
     if point <= 0 {
         s.push_str("0.");
-        s.extend(std::iter::repeat_n('0', (-point) as usize));
-        s.extend(digits());
+        push_zeros(s, (-point) as usize);
+        s.push_str(int);
+        s.push_str(frac);
     } else if point >= n {
-        s.extend(digits());
-        s.extend(std::iter::repeat_n('0', (point - n) as usize));
+        s.push_str(int);
+        s.push_str(frac);
+        push_zeros(s, (point - n) as usize);
     } else {
-        s.extend(digits().take(point as usize));
-        s.push('.');
-        s.extend(digits().skip(point as usize));
+        // 0 < point < n: the point falls within the digits int ++ frac.
+        let p = point as usize;
+        if p <= int.len() {
+            s.push_str(&int[..p]);
+            s.push('.');
+            s.push_str(&int[p..]);
+            s.push_str(frac);
+        } else {
+            let q = p - int.len();
+            s.push_str(int);
+            s.push_str(&frac[..q]);
+            s.push('.');
+            s.push_str(&frac[q..]);
+        }
+    }
+}
+
+/// Append `n` zeros.
+fn push_zeros(s: &mut String, mut n: usize) {
+    const ZEROS: &str = "0000000000000000000000000000000000000000000000000000000000000000";
+    while n > 0 {
+        let k = n.min(ZEROS.len());
+        s.push_str(&ZEROS[..k]);
+        n -= k;
     }
 }
 

@@ -444,18 +444,32 @@ fn walk_run_csv(
     max_rows: usize,
     mut row: impl FnMut(usize, &str) -> Result<(), String>,
 ) -> Result<usize, String> {
+    use std::io::BufRead as _;
+    let io = |e: std::io::Error| format!("{}: {e}", path.display());
     let open = || {
         std::fs::File::open(path)
-            .map(std::io::BufReader::new)
-            .map_err(|e| format!("{}: {e}", path.display()))
+            .map(|f| std::io::BufReader::with_capacity(1 << 16, f))
+            .map_err(io)
     };
-    let rows = open()?.lines().count().saturating_sub(1);
+    let rows = count_lines(&mut open()?).map_err(io)?.saturating_sub(1);
     let k = rows.div_ceil(max_rows.max(1)).max(1);
-    let mut lines = open()?.lines();
-    let head = lines
-        .next()
-        .transpose()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut r = open()?;
+    // (One buffer for every line; a line skipped is neither copied into a String nor checked as UTF-8.)
+    let mut buf = Vec::with_capacity(1024);
+    let line = |buf: &[u8]| -> Result<String, std::io::Error> {
+        let mut l = buf.strip_suffix(b"\n").unwrap_or(buf);
+        l = l.strip_suffix(b"\r").unwrap_or(l);
+        std::str::from_utf8(l).map(str::to_owned).map_err(|_| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "stream did not contain valid UTF-8",
+            )
+        })
+    };
+    let head = match r.read_until(b'\n', &mut buf).map_err(io)? {
+        0 => None,
+        _ => Some(line(&buf).map_err(io)?),
+    };
     if head.as_deref().map(str::trim) != Some(RUN_COLUMNS) {
         return Err(format!(
             "{}:1: expected the run CSV header {RUN_COLUMNS:?}",
@@ -463,33 +477,71 @@ fn walk_run_csv(
         ));
     }
     let mut n = 0;
-    for (i, l) in lines.enumerate() {
+    let mut text = String::with_capacity(1024);
+    for i in 0usize.. {
+        buf.clear();
+        let got = r
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| format!("{}:{}: {e}", path.display(), i + 2))?;
+        if got == 0 {
+            break;
+        }
         if !(i.is_multiple_of(k) || i + 1 == rows) {
             continue;
         }
-        let l = l.map_err(|e| format!("{}:{}: {e}", path.display(), i + 2))?;
-        row(i + 2, &l)?;
+        let mut l = buf.strip_suffix(b"\n").unwrap_or(&buf);
+        l = l.strip_suffix(b"\r").unwrap_or(l);
+        text.clear();
+        text.push_str(std::str::from_utf8(l).map_err(|_| {
+            format!(
+                "{}:{}: stream did not contain valid UTF-8",
+                path.display(),
+                i + 2
+            )
+        })?);
+        row(i + 2, &text)?;
         n += 1;
     }
     Ok(n)
 }
 
+/// The number of lines of `r` as `BufRead::lines` counts them (a last line without its newline counts).
+fn count_lines(r: &mut impl std::io::BufRead) -> std::io::Result<usize> {
+    let (mut n, mut last) = (0, b'\n');
+    loop {
+        let buf = r.fill_buf()?;
+        let Some(&b) = buf.last() else { break };
+        n += buf.iter().filter(|&&c| c == b'\n').count();
+        last = b;
+        let len = buf.len();
+        r.consume(len);
+    }
+    Ok(n + usize::from(last != b'\n'))
+}
+
 /// Read a run CSV back ([`RUN_COLUMNS`]): every `k`-th row with k = ⌈rows / max_rows⌉ (all of them when
 /// `max_rows` ≥ the row count), and the last row. Errors name the file and line.
 pub fn read_run_csv(path: &Path, max_rows: usize) -> Result<Vec<StepRecord>, String> {
-    let n_cols = RUN_COLUMNS.split(',').count();
+    const N: usize = 24;
+    debug_assert_eq!(RUN_COLUMNS.split(',').count(), N);
     let mut out = Vec::new();
     walk_run_csv(path, max_rows, |line, l| {
-        let v: Vec<f64> = l
-            .split(',')
-            .map(|x| x.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}:{line}: {e}", path.display()))?;
-        if v.len() != n_cols {
+        let mut v = [0.0; N];
+        let mut n = 0;
+        for x in l.split(',') {
+            let x = x
+                .trim()
+                .parse::<f64>()
+                .map_err(|e| format!("{}:{line}: {e}", path.display()))?;
+            if n < N {
+                v[n] = x;
+            }
+            n += 1;
+        }
+        if n != N {
             return Err(format!(
-                "{}:{line}: {} fields, expected {n_cols}",
-                path.display(),
-                v.len()
+                "{}:{line}: {n} fields, expected {N}",
+                path.display()
             ));
         }
         let v3 = |j: usize| Vector3::new(v[j], v[j + 1], v[j + 2]);
@@ -529,23 +581,31 @@ pub fn read_run_columns(
     }
     let mut out = vec![Vec::new(); names.len()];
     walk_run_csv(path, max_rows, |line, l| {
-        let fields: Vec<&str> = l.split(',').collect();
-        if fields.len() != all.len() {
+        // (Only the fields asked for are parsed; the first that does not read is reported after the count.)
+        let mut bad = None;
+        let mut n = 0;
+        for (j, f) in l.split(',').enumerate() {
+            n += 1;
+            for (o, _) in out.iter_mut().zip(&idx).filter(|(_, &i)| i == j) {
+                match f.trim().parse::<f64>() {
+                    Ok(v) => o.push(v),
+                    Err(e) => {
+                        bad.get_or_insert((j, e));
+                    }
+                }
+            }
+        }
+        if n != all.len() {
             return Err(format!(
-                "{}:{line}: {} fields, expected {}",
+                "{}:{line}: {n} fields, expected {}",
                 path.display(),
-                fields.len(),
                 all.len()
             ));
         }
-        for (o, i) in out.iter_mut().zip(&idx) {
-            let v = fields[*i]
-                .trim()
-                .parse::<f64>()
-                .map_err(|e| format!("{}:{line}: {e}", path.display()))?;
-            o.push(v);
+        match bad {
+            Some((_, e)) => Err(format!("{}:{line}: {e}", path.display())),
+            None => Ok(()),
         }
-        Ok(())
     })?;
     Ok(out)
 }
@@ -556,4 +616,104 @@ pub fn write_file(path: &Path, text: &str) -> std::io::Result<()> {
         std::fs::create_dir_all(dir)?;
     }
     std::fs::write(path, text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn recs(n: usize) -> Vec<StepRecord> {
+        (0..n)
+            .map(|i| {
+                let x = i as f64;
+                StepRecord {
+                    t: x * 1e-4,
+                    s: x * 3.7e-6,
+                    feed: 0.0375,
+                    nominal: Vector3::new(1.45 + x * 1e-6, -0.02, 0.304),
+                    commanded: Vector3::new(1.45 + x * 1e-6, -0.02 + 1e-5, 0.304),
+                    actual: Vector3::new(1.45 + x * 1.1e-6, -0.02 - 3e-5 * (x * 0.3).sin(), 0.3041),
+                    force: Vector3::new(10.0 * x.cos(), -42.5, 3.25e-3 * x),
+                    in_cut: i % 3 != 0,
+                    max_chip: 1e-4 * (x * 0.1).sin().abs(),
+                    removed_volume: 2.5e-12 * x,
+                    spindle_torque: 0.8 * x.sin(),
+                    spindle_power: 940.0 * x.sin(),
+                }
+            })
+            .collect()
+    }
+
+    fn file(name: &str, text: &str) -> PathBuf {
+        let p = std::env::temp_dir().join(format!("run-csv-{name}-{}.csv", std::process::id()));
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    /// The read-back: every row or every k-th and the last, the same numbers as written, with CRLF line ends or
+    /// no newline at the end as well; only the columns asked for; errors at their file and line.
+    #[test]
+    fn run_csv_reads_back_what_was_written() {
+        let r = recs(10);
+        let text = run_csv(&r);
+        let p = file("lf", &text);
+        assert_eq!(read_run_csv(&p, usize::MAX).unwrap(), r);
+        // max_rows 3 of 10: every 4th row (0, 4, 8) and the last.
+        let some = read_run_csv(&p, 3).unwrap();
+        assert_eq!(some, [r[0], r[4], r[8], r[9]]);
+        let cols = read_run_columns(&p, &["spindle_power_w", "t_s"], usize::MAX).unwrap();
+        assert_eq!(
+            cols[0],
+            r.iter().map(|x| x.spindle_power).collect::<Vec<_>>()
+        );
+        assert_eq!(cols[1], r.iter().map(|x| x.t).collect::<Vec<_>>());
+        let crlf = file("crlf", text.replace('\n', "\r\n").trim_end());
+        assert_eq!(read_run_csv(&crlf, usize::MAX).unwrap(), r);
+        assert_eq!(read_run_csv(&crlf, 3).unwrap(), some);
+        // A field that does not read, a row short of fields, a wrong header.
+        let mut rows: Vec<String> = text.lines().map(String::from).collect();
+        rows[4] = rows[4].replacen(',', ",x", 1);
+        let bad = file("bad", &rows.join("\n"));
+        let e = read_run_csv(&bad, usize::MAX).unwrap_err();
+        assert!(
+            e.ends_with(&format!("{}:5: invalid float literal", bad.display())),
+            "{e}"
+        );
+        // (Only the columns asked for are parsed.)
+        assert_eq!(
+            read_run_columns(&bad, &["t_s"], usize::MAX).unwrap()[0],
+            cols[1]
+        );
+        let e = read_run_columns(&bad, &["s_m"], usize::MAX).unwrap_err();
+        assert!(e.contains(":5: invalid float literal"), "{e}");
+        rows[4] = rows[4].replacen(",x", ",,", 1);
+        let extra = file("extra", &rows.join("\n"));
+        let e = read_run_columns(&extra, &["t_s"], usize::MAX).unwrap_err();
+        assert!(
+            e.contains("extra") && e.contains(":5: 25 fields, expected 24"),
+            "{e}"
+        );
+        let mut cut: Vec<&str> = text.lines().collect();
+        cut[3] = cut[3].rsplit_once(',').unwrap().0;
+        let short = file("short", &cut.join("\n"));
+        assert!(read_run_csv(&short, usize::MAX)
+            .unwrap_err()
+            .contains("fields, expected 24"));
+        let head = file("head", &text[1..]);
+        assert!(read_run_csv(&head, usize::MAX)
+            .unwrap_err()
+            .contains(":1: expected the run CSV header"));
+        for f in [p, crlf, bad, extra, short, head] {
+            let _ = std::fs::remove_file(f);
+        }
+        for (t, n) in [
+            ("", 0),
+            ("a", 1),
+            ("a\n", 1),
+            ("a\nb", 2),
+            ("a\r\nb\r\n", 2),
+        ] {
+            assert_eq!(count_lines(&mut t.as_bytes()).unwrap(), n, "{t:?}");
+        }
+    }
 }

@@ -59,11 +59,7 @@ impl Decimation {
     /// A decimation within `tol_m` (m) of the polyline and `tol_rad` of the interpolated orientation
     /// ([`crate::export::decimate`]); `written`: the position of a kept point as the program stores it, when
     /// it differs from the setpoint's.
-    pub fn new(
-        tol_m: f64,
-        tol_rad: f64,
-        written: Option<Written>,
-    ) -> Self {
+    pub fn new(tol_m: f64, tol_rad: f64, written: Option<Written>) -> Self {
         Self {
             tol_m,
             tol_rad,

@@ -87,13 +87,21 @@ impl<T: Transport> Workflow<'_, T> {
         let dt = self.job.dt();
         // (The peers wait: the setpoints, the longest file, are written on a thread of their own while this one
         // writes the program and the report.)
+        let (job, threshold) = (self.job, self.params.metrics.threshold_m);
         let (written, rest) = std::thread::scope(|sc| {
             let written = sc.spawn(|| write_setpoints(&setpoints, traj, dt));
+            // (The report's figures of the final run read it back while the stages' figures are drawn.)
+            let run = sc.spawn(|| report_run(sim, job, threshold));
             let rest = self.export_program(stage, sim).and_then(|()| {
                 tracing::debug!("corrected program written");
                 // (The report inlines the figures.)
                 self.finish_figures()?;
-                self.write_report(sim)
+                let run = run
+                    .join()
+                    .unwrap_or_else(|e| std::panic::resume_unwind(e))?;
+                self.write_report(run)?;
+                tracing::debug!("report written");
+                Ok(())
             });
             let written = written
                 .join()
@@ -144,9 +152,10 @@ impl<T: Transport> Workflow<'_, T> {
     }
 
     /// `report.html` ([`crate::outputs::report`]): the summary so far, the error per program line and the
-    /// figures of the final stage `sim`, the plotters figures of the results folder inlined.
-    fn write_report(&mut self, sim: &Simulated) -> Result<(), StageError> {
-        use crate::outputs::report::{line_chart, report_html, toolpath_chart, Figure};
+    /// figures of the final stage's run (`run`, [`report_run`]), the plotters figures of the results folder
+    /// inlined before them.
+    fn write_report(&mut self, run: ReportRun) -> Result<(), StageError> {
+        use crate::outputs::report::{report_html, Figure};
         let value = serde_json::to_value(&self.summary)
             .map_err(|e| io_err(&self.out.join("report.html"), e))?;
         let mut figures = Vec::new();
@@ -158,77 +167,99 @@ impl<T: Transport> Workflow<'_, T> {
                 svg,
             });
         }
-        let recs = &crate::record::read_run_csv(&sim.files.run_csv, super::MAX_READ_ROWS)
-            .map_err(|e| io_err(&sim.files.run_csv, e))?;
-        let force = |k: usize| -> Vec<(f64, f64)> {
-            recs.iter()
-                .map(|r| (r.t, if k < 3 { r.force[k] } else { r.force.norm() }))
-                .collect()
-        };
-        figures.push(Figure {
-            title: "Milling force over time (final stage)".into(),
-            svg: line_chart(
-                "t (s)",
-                "force (N)",
-                &[
-                    ("fx_n", "#1f77b4", force(0)),
-                    ("fy_n", "#ff7f0e", force(1)),
-                    ("fz_n", "#2ca02c", force(2)),
-                    ("|f|_n", "#000000", force(3)),
-                ],
-            ),
-        });
-        let cut: Vec<(f64, f64, f64)> = recs
-            .iter()
-            .filter(|r| r.in_cut)
-            .map(|r| (r.actual.x * 1e3, r.actual.y * 1e3, r.error().norm() * 1e6))
-            .collect();
-        let max_um = cut
-            .iter()
-            .map(|p| p.2)
-            .fold(self.params.metrics.threshold_m * 1e6, f64::max);
-        figures.push(Figure {
-            title: "Toolpath in XY coloured by the error (final stage, in cut)".into(),
-            svg: toolpath_chart(&cut, max_um),
-        });
-        // Error per program line: the largest in-cut |e| over each feed block's span.
-        let program = self.job.program.as_ref();
-        let mut lines = Vec::new();
-        for b in sim
-            .trajectory
-            .path
-            .block_spans()
-            .iter()
-            .filter(|b| !b.rapid)
-        {
-            let e = recs
-                .iter()
-                .filter(|r| r.in_cut && r.s >= b.s_start && r.s <= b.s_end)
-                .map(|r| r.error().norm())
-                .fold(f64::NAN, f64::max);
-            if e.is_finite() {
-                lines.push((
-                    b.line,
-                    program.and_then(|p| p.sequence_number(b.line)),
-                    b.s_start * 1e3,
-                    b.s_end * 1e3,
-                    e * 1e6,
-                ));
-            }
-        }
-        figures.push(Figure {
-            title: "Largest error per program line (final stage)".into(),
-            svg: line_chart(
-                "program line",
-                "max |e| (µm)",
-                &[(
-                    "max_error_um",
-                    "#d62728",
-                    lines.iter().map(|l| (l.0 as f64, l.4)).collect(),
-                )],
-            ),
-        });
-        let html = report_html(&value, &lines, &figures);
+        figures.extend(run.figures);
+        let html = report_html(&value, &run.lines, &figures);
         self.write_out("report.html", &html)
     }
+}
+
+/// What the report shows of the final stage's run: its figures (milling force over time, the toolpath coloured by
+/// the error, the largest error per program line) and the rows of its error per program line.
+struct ReportRun {
+    figures: Vec<crate::outputs::report::Figure>,
+    lines: Vec<crate::outputs::report::LineRow>,
+}
+
+/// [`ReportRun`] of `sim`, read back from its run CSV (at most [`super::MAX_READ_ROWS`] rows); `threshold_m`:
+/// the error threshold, the least top of the toolpath's colour scale.
+fn report_run(sim: &Simulated, job: &job::Job, threshold_m: f64) -> Result<ReportRun, StageError> {
+    use crate::outputs::report::{line_chart, toolpath_chart, Figure};
+    let recs = &crate::record::read_run_csv(&sim.files.run_csv, super::MAX_READ_ROWS)
+        .map_err(|e| io_err(&sim.files.run_csv, e))?;
+    let mut figures = Vec::new();
+    let force = |k: usize| -> Vec<(f64, f64)> {
+        recs.iter()
+            .map(|r| (r.t, if k < 3 { r.force[k] } else { r.force.norm() }))
+            .collect()
+    };
+    figures.push(Figure {
+        title: "Milling force over time (final stage)".into(),
+        svg: line_chart(
+            "t (s)",
+            "force (N)",
+            &[
+                ("fx_n", "#1f77b4", force(0)),
+                ("fy_n", "#ff7f0e", force(1)),
+                ("fz_n", "#2ca02c", force(2)),
+                ("|f|_n", "#000000", force(3)),
+            ],
+        ),
+    });
+    let cut: Vec<(f64, f64, f64)> = recs
+        .iter()
+        .filter(|r| r.in_cut)
+        .map(|r| (r.actual.x * 1e3, r.actual.y * 1e3, r.error().norm() * 1e6))
+        .collect();
+    let max_um = cut.iter().map(|p| p.2).fold(threshold_m * 1e6, f64::max);
+    figures.push(Figure {
+        title: "Toolpath in XY coloured by the error (final stage, in cut)".into(),
+        svg: toolpath_chart(&cut, max_um),
+    });
+    // Error per program line: the largest in-cut |e| over each feed block's span. (The records are in the
+    // order of s, which a run only advances: each span is found by bisection, not by a pass over the run.)
+    let program = job.program.as_ref();
+    let sorted = recs.is_sorted_by(|a, b| a.s <= b.s);
+    let mut lines = Vec::new();
+    for b in sim
+        .trajectory
+        .path
+        .block_spans()
+        .iter()
+        .filter(|b| !b.rapid)
+    {
+        let span = if sorted {
+            let lo = recs.partition_point(|r| r.s < b.s_start);
+            let hi = recs.partition_point(|r| r.s <= b.s_end);
+            &recs[lo..hi.max(lo)]
+        } else {
+            &recs[..]
+        };
+        let e = span
+            .iter()
+            .filter(|r| r.in_cut && r.s >= b.s_start && r.s <= b.s_end)
+            .map(|r| r.error().norm())
+            .fold(f64::NAN, f64::max);
+        if e.is_finite() {
+            lines.push((
+                b.line,
+                program.and_then(|p| p.sequence_number(b.line)),
+                b.s_start * 1e3,
+                b.s_end * 1e3,
+                e * 1e6,
+            ));
+        }
+    }
+    figures.push(Figure {
+        title: "Largest error per program line (final stage)".into(),
+        svg: line_chart(
+            "program line",
+            "max |e| (µm)",
+            &[(
+                "max_error_um",
+                "#d62728",
+                lines.iter().map(|l| (l.0 as f64, l.4)).collect(),
+            )],
+        ),
+    });
+    Ok(ReportRun { figures, lines })
 }

@@ -547,6 +547,12 @@ impl<T: Transport> Workflow<'_, T> {
         };
         let run = self.run_once(traj, &plan)?;
         let Some(stop) = run.stopped else {
+            // A run that could stop was checked at every grid step as it went ([`StopScan::scan`]): judged
+            // already, the same scan again would find no stop.
+            if self.params.checkpoints && self.cosim.checkpoints() {
+                let sim = self.evaluate(traj, run, stage, iteration)?;
+                return Ok(Trial::Done(Box::new(sim)));
+            }
             return self.judge(traj, run, stage, iteration, bound_mm2);
         };
         self.log_stopped(
