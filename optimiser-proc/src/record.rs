@@ -505,6 +505,21 @@ fn walk_run_csv(
     Ok(n)
 }
 
+/// Call `f(j, field)` for each comma-separated field of `l`, in order; returns the number of fields. (One
+/// pass over the bytes: a run CSV row has 24 short fields.)
+fn for_each_field<'a>(l: &'a str, mut f: impl FnMut(usize, &'a str)) -> usize {
+    let (mut start, mut j) = (0, 0);
+    for (i, &c) in l.as_bytes().iter().enumerate() {
+        if c == b',' {
+            f(j, &l[start..i]);
+            j += 1;
+            start = i + 1;
+        }
+    }
+    f(j, &l[start..]);
+    j + 1
+}
+
 /// The number of lines of `r` as `BufRead::lines` counts them (a last line without its newline counts).
 fn count_lines(r: &mut impl std::io::BufRead) -> std::io::Result<usize> {
     let (mut n, mut last) = (0, b'\n');
@@ -527,16 +542,16 @@ pub fn read_run_csv(path: &Path, max_rows: usize) -> Result<Vec<StepRecord>, Str
     let mut out = Vec::new();
     walk_run_csv(path, max_rows, |line, l| {
         let mut v = [0.0; N];
-        let mut n = 0;
-        for x in l.split(',') {
-            let x = x
-                .trim()
-                .parse::<f64>()
-                .map_err(|e| format!("{}:{line}: {e}", path.display()))?;
-            if n < N {
-                v[n] = x;
+        let mut bad = None;
+        let n = for_each_field(l, |j, x| match x.trim().parse::<f64>() {
+            Ok(x) if j < N => v[j] = x,
+            Ok(_) => {}
+            Err(e) => {
+                bad.get_or_insert(e);
             }
-            n += 1;
+        });
+        if let Some(e) = bad {
+            return Err(format!("{}:{line}: {e}", path.display()));
         }
         if n != N {
             return Err(format!(
@@ -583,18 +598,16 @@ pub fn read_run_columns(
     walk_run_csv(path, max_rows, |line, l| {
         // (Only the fields asked for are parsed; the first that does not read is reported after the count.)
         let mut bad = None;
-        let mut n = 0;
-        for (j, f) in l.split(',').enumerate() {
-            n += 1;
+        let n = for_each_field(l, |j, f| {
             for (o, _) in out.iter_mut().zip(&idx).filter(|(_, &i)| i == j) {
                 match f.trim().parse::<f64>() {
                     Ok(v) => o.push(v),
                     Err(e) => {
-                        bad.get_or_insert((j, e));
+                        bad.get_or_insert(e);
                     }
                 }
             }
-        }
+        });
         if n != all.len() {
             return Err(format!(
                 "{}:{line}: {n} fields, expected {}",
@@ -603,7 +616,7 @@ pub fn read_run_columns(
             ));
         }
         match bad {
-            Some((_, e)) => Err(format!("{}:{line}: {e}", path.display())),
+            Some(e) => Err(format!("{}:{line}: {e}", path.display())),
             None => Ok(()),
         }
     })?;
