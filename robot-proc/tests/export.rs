@@ -306,6 +306,7 @@ fn paper_case_val3_within_tolerance_and_joint_csv_round_trips() {
     assert!(o.status.success());
     let t = read_val3(&std::fs::read_to_string(dir.join("tight/corrected.val3")).unwrap());
     assert!(t.points.len() > n);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -370,6 +371,18 @@ fn bad_inputs_are_located_with_exit_2() {
     let o = export(&sp, &dir.join("o3"), &["--tolerance-um", "0"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--tolerance-um"));
+    // A failed export leaves no robot file behind.
+    for o in ["o1", "o2", "o3"] {
+        for f in [
+            "joints.csv",
+            "joints.csv.partial",
+            "corrected.val3",
+            "corrected.mod",
+        ] {
+            assert!(!dir.join(o).join(f).exists(), "{o}/{f}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// What the reader finds in a `corrected.mod`: the data declarations by type and name (their bracketed value
