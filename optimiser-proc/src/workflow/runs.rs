@@ -127,19 +127,41 @@ impl StopScan {
         params: &crate::metrics::MetricsParams,
         sections: Option<&[crate::sections::CutSection]>,
     ) -> Option<Stopped> {
-        while self.next <= samples.len() && self.next < self.steps {
-            let k = self.next;
-            self.next += self.grid;
-            let lb = crate::sections::accumulated_lower_bound(&samples[..k], params, sections);
-            if lb >= bound {
-                return Some(Stopped {
-                    lower_bound_mm2: lb,
-                    step: k,
-                    s_m: samples[k - 1].s,
-                });
+        // The grid steps not checked yet: next, next + grid, …, up to the samples' end.
+        let end = samples.len().min(self.steps.saturating_sub(1));
+        if self.next > end {
+            return None;
+        }
+        let count = (end - self.next) / self.grid + 1;
+        let at = |i: usize| self.next + i * self.grid;
+        let lb =
+            |k: usize| crate::sections::accumulated_lower_bound(&samples[..k], params, sections);
+        // The bound only grows with the steps (the passed stations are a prefix of the final ones, their
+        // values fixed, each adds a square): below it at the last grid step, below it at every earlier one;
+        // else the first grid step that holds it is found by bisection — the step a check of each would find.
+        let last = at(count - 1);
+        let lb_last = lb(last);
+        if lb_last < bound {
+            self.next = last + self.grid;
+            return None;
+        }
+        let (mut lo, mut hi, mut lb_hi) = (0, count - 1, lb_last);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            let v = lb(at(mid));
+            if v >= bound {
+                (hi, lb_hi) = (mid, v);
+            } else {
+                lo = mid + 1;
             }
         }
-        None
+        let k = at(hi);
+        self.next = k + self.grid;
+        Some(Stopped {
+            lower_bound_mm2: lb_hi,
+            step: k,
+            s_m: samples[k - 1].s,
+        })
     }
 }
 
@@ -669,5 +691,92 @@ impl<T: Transport> Workflow<'_, T> {
         (self.on_run)(&log);
         self.summary.runs.push(log);
         self.summary.co_simulations += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::{ErrorSample, MetricsParams};
+    use crate::sections::{accumulated_lower_bound, CutSection};
+    use nalgebra::Vector3;
+
+    /// Two passes with air between them, the error growing along each.
+    fn samples(n: usize) -> Vec<ErrorSample> {
+        (0..n)
+            .map(|i| {
+                let s = i as f64 * 2e-5;
+                let in_cut = (s > 0.01 && s < 0.08) || (s > 0.1 && s < 0.18);
+                let e = 1e-5 * (1.0 + (i as f64 * 0.01).sin().abs()) * (1.0 + s * 20.0);
+                ErrorSample {
+                    t: i as f64 * 1e-4,
+                    s,
+                    error: Vector3::new(e, -0.5 * e, 0.0),
+                    in_cut,
+                }
+            })
+            .collect()
+    }
+
+    /// Where checking every grid step stops a run, and the bound there.
+    fn every_grid_step(
+        x: &[ErrorSample],
+        steps: usize,
+        bound: f64,
+        p: &MetricsParams,
+        secs: Option<&[CutSection]>,
+    ) -> Option<(usize, f64)> {
+        let grid = (steps / PIECES).max(MIN_PIECE);
+        (1..)
+            .map(|m| m * grid)
+            .take_while(|&k| k <= x.len() && k < steps)
+            .map(|k| (k, accumulated_lower_bound(&x[..k], p, secs)))
+            .find(|&(_, lb)| lb >= bound)
+    }
+
+    /// The scan by bisection stops where a check of every grid step stops, in one call or piece by piece,
+    /// with the job's sections or the run's own cutting interval.
+    #[test]
+    fn stop_scan_finds_the_first_grid_step_over_the_bound() {
+        let n = 10_000;
+        let x = samples(n);
+        let p = MetricsParams::default();
+        let secs = [
+            CutSection {
+                run: (0.0, 0.09),
+                stations: Some((0.012, 0.078)),
+                lines: (1, 1),
+                n: [None, None],
+            },
+            CutSection {
+                run: (0.09, 0.2),
+                stations: None,
+                lines: (2, 2),
+                n: [None, None],
+            },
+        ];
+        for secs in [None, Some(&secs[..])] {
+            let total = accumulated_lower_bound(&x, &p, secs);
+            assert!(total > 0.0);
+            for frac in [0.0, 0.1, 0.37, 0.5, 0.8, 0.99, 1.5] {
+                let bound = frac * total;
+                let want = every_grid_step(&x, n, bound, &p, secs);
+                let got = StopScan::new(n).scan(&x, bound, &p, secs);
+                assert_eq!(got.map(|s| (s.step, s.lower_bound_mm2)), want, "{frac}");
+                // Piece by piece, as a run grows.
+                let mut scan = StopScan::new(n);
+                let stop = (1..=n / 700)
+                    .map(|m| (m * 700).min(n))
+                    .find_map(|k| scan.scan(&x[..k], bound, &p, secs));
+                assert_eq!(
+                    stop.map(|s| (s.step, s.lower_bound_mm2)),
+                    want,
+                    "pieces {frac}"
+                );
+                if let Some(s) = stop {
+                    assert_eq!(s.s_m, x[s.step - 1].s);
+                }
+            }
+        }
     }
 }
