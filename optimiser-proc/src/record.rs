@@ -454,30 +454,20 @@ fn walk_run_csv(
     let rows = count_lines(&mut open()?).map_err(io)?.saturating_sub(1);
     let k = rows.div_ceil(max_rows.max(1)).max(1);
     let mut r = open()?;
-    // (One buffer for every line; a line skipped is neither copied into a String nor checked as UTF-8.)
+    // (One buffer for every line; a line skipped is not checked as UTF-8.)
     let mut buf = Vec::with_capacity(1024);
-    let line = |buf: &[u8]| -> Result<String, std::io::Error> {
-        let mut l = buf.strip_suffix(b"\n").unwrap_or(buf);
-        l = l.strip_suffix(b"\r").unwrap_or(l);
-        std::str::from_utf8(l).map(str::to_owned).map_err(|_| {
-            std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                "stream did not contain valid UTF-8",
-            )
-        })
-    };
+    const NOT_UTF8: &str = "stream did not contain valid UTF-8";
     let head = match r.read_until(b'\n', &mut buf).map_err(io)? {
         0 => None,
-        _ => Some(line(&buf).map_err(io)?),
+        _ => Some(line_text(&buf).ok_or_else(|| format!("{}: {NOT_UTF8}", path.display()))?),
     };
-    if head.as_deref().map(str::trim) != Some(RUN_COLUMNS) {
+    if head.map(str::trim) != Some(RUN_COLUMNS) {
         return Err(format!(
             "{}:1: expected the run CSV header {RUN_COLUMNS:?}",
             path.display()
         ));
     }
     let mut n = 0;
-    let mut text = String::with_capacity(1024);
     for i in 0usize.. {
         buf.clear();
         let got = r
@@ -489,20 +479,22 @@ fn walk_run_csv(
         if !(i.is_multiple_of(k) || i + 1 == rows) {
             continue;
         }
-        let mut l = buf.strip_suffix(b"\n").unwrap_or(&buf);
-        l = l.strip_suffix(b"\r").unwrap_or(l);
-        text.clear();
-        text.push_str(std::str::from_utf8(l).map_err(|_| {
-            format!(
-                "{}:{}: stream did not contain valid UTF-8",
-                path.display(),
-                i + 2
-            )
-        })?);
-        row(i + 2, &text)?;
+        let l =
+            line_text(&buf).ok_or_else(|| format!("{}:{}: {NOT_UTF8}", path.display(), i + 2))?;
+        row(i + 2, l)?;
         n += 1;
     }
     Ok(n)
+}
+
+/// A line read with its end (`\n`, `\r\n`) as text without it, as `BufRead::lines` gives it; `None` when
+/// it is not UTF-8.
+fn line_text(buf: &[u8]) -> Option<&str> {
+    let l = match buf.strip_suffix(b"\n") {
+        Some(l) => l.strip_suffix(b"\r").unwrap_or(l),
+        None => buf,
+    };
+    std::str::from_utf8(l).ok()
 }
 
 /// Call `f(j, field)` for each comma-separated field of `l`, in order; returns the number of fields. (One

@@ -13,7 +13,7 @@
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 use crate::error::RobotError;
-pub use crate::export_stream::{feed_level, Decimation, KeptPoint, WINDOW_STEPS};
+pub use crate::export_stream::{Decimation, KeptPoint, WINDOW_STEPS};
 use crate::kinematics::{Kinematics, NUM_JOINTS};
 
 /// Shoulder configuration (Stäubli `shoulder`): wrist centre in front of axis 1 (`righty`) or behind (`lefty`).
@@ -224,18 +224,6 @@ pub fn decimate_by<'a>(
     (0..n).filter(|&i| kept[i]).collect()
 }
 
-/// Largest distance (m) from any of `points` to the polyline through `points[kept]`, each point measured
-/// against the segment of the kept pair around it (the polyline is followed in order).
-pub fn polyline_deviation(points: &[Vector3<f64>], kept: &[usize]) -> f64 {
-    let mut worst: f64 = 0.0;
-    for w in kept.windows(2) {
-        for p in &points[w[0]..=w[1]] {
-            worst = worst.max(point_segment(p, &points[w[0]], &points[w[1]]).0);
-        }
-    }
-    worst
-}
-
 /// One commanded step of the trajectory to export: time (s), pose `world_from_tcp` (m), commanded feed (m/s),
 /// machine state (tool, spindle code, spindle speed rad/s) and the CSV line it came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -396,10 +384,7 @@ pub fn val3_text(
         }
     }
     // Speed of the move into point k (k ≥ 1): the largest feed over its steps, in 0.1 mm/s, at least 0.1.
-    let tvel: Vec<u64> = pts.iter().skip(1).map(|p| feed_level(p.feed_in)).collect();
-    let mut levels: Vec<u64> = tvel.clone();
-    levels.sort_unstable();
-    levels.dedup();
+    let (levels, moves) = d.feed_levels();
     let leave_mm = 0.5 * set.tolerance * 1e3;
     let mut t = String::new();
     let tool = kin.flange_from_tcp();
@@ -465,8 +450,10 @@ pub fn val3_text(
                 w * 60.0 / std::f64::consts::TAU
             ));
         }
-        let m = levels.binary_search(&tvel[k - 1]).unwrap_or(0);
-        t.push_str(&format!("  movel(pPoint[{k}], tTool, mDesc[{m}])\n"));
+        t.push_str(&format!(
+            "  movel(pPoint[{k}], tTool, mDesc[{}])\n",
+            moves[k - 1]
+        ));
     }
     t.push_str("  waitEndMove()\nend\n");
     Ok(Val3Program {

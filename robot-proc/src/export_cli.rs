@@ -283,9 +283,8 @@ fn stream(
             q.push(last);
         }
         write_joint_rows(&mut w, kin, &steps[solved..], &q[solved..]).map_err(Failure::Write)?;
-        if steps.len() > 1 || (*first == 0 && !steps.is_empty()) {
-            each(*first, steps, q);
-        }
+        // (A window of only the step it shares with the one before adds nothing: `Decimation::push`.)
+        each(*first, steps, q);
         if !end {
             // The window's last step is the next window's first.
             let n = steps.len() - 1;

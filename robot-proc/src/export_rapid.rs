@@ -20,7 +20,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, SymmetricEigen, UnitQuaternion, Vector3};
 
-use crate::export::{configuration, feed_level, Config, Decimation, ExportStep};
+use crate::export::{configuration, Config, Decimation, ExportStep};
 use crate::kinematics::{Kinematics, NUM_JOINTS};
 
 /// Share of the path tolerance kept for RAPID's single-precision coordinates (m): |x| < 4 m is stored to
@@ -219,10 +219,7 @@ pub fn rapid_text(
             });
         }
     }
-    let feeds: Vec<u64> = pts.iter().skip(1).map(|p| feed_level(p.feed_in)).collect();
-    let mut levels = feeds.clone();
-    levels.sort_unstable();
-    levels.dedup();
+    let (levels, moves) = d.feed_levels();
     let zone_mm = 0.5 * set.tolerance * 1e3;
     let zone_deg = set.angle_tolerance.to_degrees();
     let mut t = String::new();
@@ -296,9 +293,9 @@ pub fn rapid_text(
                 w * 60.0 / std::f64::consts::TAU
             ));
         }
-        let m = levels.binary_search(&feeds[k - 1]).unwrap_or(0);
         t.push_str(&format!(
-            "    MoveL pPoint{k}, vFeed{m}, {}, tTool \\WObj:=wJob;\n",
+            "    MoveL pPoint{k}, vFeed{}, {}, tTool \\WObj:=wJob;\n",
+            moves[k - 1],
             if stop { "fine" } else { "zPath" }
         ));
     }

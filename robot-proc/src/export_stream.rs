@@ -107,6 +107,26 @@ impl Decimation {
         self.deviation = dev;
         self.steps = first + n;
     }
+
+    /// The speed levels of the moves: the distinct tool speeds (0.1 mm/s, ascending; the largest commanded feed
+    /// into a point, rounded up, at least 1), and for the move into each point after the first the index of its
+    /// level.
+    pub fn feed_levels(&self) -> (Vec<u64>, Vec<usize>) {
+        let speed: Vec<u64> = self
+            .kept
+            .iter()
+            .skip(1)
+            .map(|p| feed_level(p.feed_in))
+            .collect();
+        let mut levels = speed.clone();
+        levels.sort_unstable();
+        levels.dedup();
+        let moves = speed
+            .iter()
+            .map(|v| levels.binary_search(v).unwrap_or(0))
+            .collect();
+        (levels, moves)
+    }
 }
 
 fn point(
@@ -128,6 +148,6 @@ fn point(
 
 /// The tool speed of the move into a kept point, in units of 0.1 mm/s (at least 1): its largest commanded feed
 /// rounded up.
-pub fn feed_level(feed_in: f64) -> u64 {
+fn feed_level(feed_in: f64) -> u64 {
     ((feed_in * 1e4 - 1e-6).ceil().max(1.0)) as u64
 }

@@ -185,6 +185,18 @@ fn trsf_iso(t: &[f64; 6]) -> Isometry3<f64> {
     )
 }
 
+/// Largest distance (m) from a setpoint to the polyline through the points `pts` kept at the steps `kept`, each
+/// setpoint measured against the segment of the kept pair around it.
+fn polyline_worst(poses: &[Isometry3<f64>], kept: &[usize], pts: &[Vector3<f64>]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (k, w) in kept.windows(2).enumerate() {
+        for pose in &poses[w[0]..=w[1]] {
+            worst = worst.max(point_segment(&pose.translation.vector, &pts[k], &pts[k + 1]).0);
+        }
+    }
+    worst
+}
+
 #[test]
 fn paper_case_val3_within_tolerance_and_joint_csv_round_trips() {
     let dir = tmp("paper");
@@ -288,12 +300,7 @@ fn paper_case_val3_within_tolerance_and_joint_csv_round_trips() {
         .iter()
         .map(|p| trsf_iso(&p.0).translation.vector)
         .collect();
-    let mut worst: f64 = 0.0;
-    for (k, w) in kept.windows(2).enumerate() {
-        for pose in &poses[w[0]..=w[1]] {
-            worst = worst.max(point_segment(&pose.translation.vector, &pts[k], &pts[k + 1]).0);
-        }
-    }
+    let worst = polyline_worst(&poses, &kept, &pts);
     assert!(worst <= 2.5e-6 + 1e-9, "decimation deviation {worst:e} m");
     println!(
         "paper case: {} setpoints → {n} points, max deviation {:.3} µm",
@@ -631,12 +638,7 @@ fn paper_case_rapid_within_tolerance_with_the_fk_of_its_configuration() {
     assert_eq!(*kept.last().unwrap(), poses.len() - 1);
     // Every setpoint within half the tolerance of the polyline through the points as the controller stores
     // them; with the zones, within the tolerance.
-    let mut worst: f64 = 0.0;
-    for (k, w) in kept.windows(2).enumerate() {
-        for pose in &poses[w[0]..=w[1]] {
-            worst = worst.max(point_segment(&pose.translation.vector, &pts[k], &pts[k + 1]).0);
-        }
-    }
+    let worst = polyline_worst(&poses, &kept, &pts);
     assert!(worst <= 2.5e-6, "decimation deviation {worst:e} m");
     assert!(worst + pzone * 1e-3 <= 5e-6 + 1e-12);
     println!(
@@ -737,12 +739,7 @@ fn windowed_export_keeps_the_window_ends_within_tolerance() {
         .iter()
         .map(|p| trsf_iso(&p.0).translation.vector)
         .collect();
-    let mut worst: f64 = 0.0;
-    for (k, w) in kept.windows(2).enumerate() {
-        for pose in &poses[w[0]..=w[1]] {
-            worst = worst.max(point_segment(&pose.translation.vector, &pts[k], &pts[k + 1]).0);
-        }
-    }
+    let worst = polyline_worst(&poses, &kept, &pts);
     assert!(worst <= 2.5e-6 + 1e-9, "decimation deviation {worst:e} m");
     let r = read_rapid(&String::from_utf8(read("w", "corrected.mod")).unwrap());
     assert_eq!(r.moves.len() + 1, r.lines.len());
